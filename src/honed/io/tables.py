@@ -8,6 +8,7 @@ file, the row (1-based, counting the header as row 1) or column, and the fix.
 
 from __future__ import annotations
 
+import csv
 import difflib
 import os
 import tempfile
@@ -86,11 +87,17 @@ def read_table(
         ) from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise InputError(f"{what} file {file} is not a readable CSV file ({exc})") from None
+    # pandas renames a repeated header to "name.1"; read the header ourselves to catch it.
+    with file.open(newline="", encoding="utf-8", errors="replace") as handle:
+        header = [name.strip() for name in next(csv.reader(handle), [])]
+    repeated = sorted({name for name in header if header.count(name) > 1})
+    if repeated:
+        raise InputError(
+            f"{what} file {file} has the column {repeated[0]!r} more than once; "
+            "keep one column of each name"
+        )
     frame.columns = [str(c).strip() for c in frame.columns]
     available = list(frame.columns)
-    duplicated = [c for c in set(available) if available.count(c) > 1]
-    if duplicated:
-        raise InputError(f"{what} file {file} has the column {duplicated[0]!r} more than once")
     for column in columns:
         if column.required and column.name not in frame.columns:
             expected = ",".join(c.name for c in columns if c.required)
