@@ -61,7 +61,7 @@ def check_spread(
                 f"{float(s[k] / s[0]):.3g} out of that {word} {'line' if k == 1 else 'plane'}); "
                 f"{fix}"
             )
-    return s
+    return np.asarray(s, dtype=float)
 
 
 def positive_largest(vector: FloatArray) -> FloatArray:
