@@ -1,0 +1,152 @@
+"""honed.parallel on a real Dask cluster: worker processes on loopback, started by the test.
+
+One ``LocalCluster`` (2 worker processes, 1 thread each, 127.0.0.1, no dashboard) serves the
+module; the tests reach it through its ``tcp://`` address, as a user would reach an existing
+cluster.  Checks: results bit-for-bit equal to the in-process run whatever the grouping of
+blocks into tasks, a killed worker is survived (Dask reschedules its task), and a corrupt file
+in a batch is reported by name while the rest completes.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Iterator
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from honed.errors import InputError
+from honed.io import Column, read_table
+from honed.parallel import ItemFailure, iter_items, map_chunks, map_items, stack_chunks
+
+
+@pytest.fixture(scope="module")
+def address() -> Iterator[str]:
+    import distributed
+
+    cluster = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # no fixed port 8787
+        silence_logs=logging.ERROR,
+    )
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
+
+
+def _draw(n: int, seed: np.random.SeedSequence) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, 3))
+    # a little linear algebra, as the Monte Carlo workloads do
+    g = np.einsum("ni,nj->nij", x, x) + np.eye(3)
+    return x, np.linalg.solve(g, x[..., None])[..., 0]
+
+
+def _die_once(marker: str, n: int, seed: np.random.SeedSequence) -> tuple[np.ndarray, np.ndarray]:
+    if seed.spawn_key[-1] == 2 and not os.path.exists(marker):
+        Path(marker).touch()
+        os._exit(1)  # the worker process dies in the middle of the batch
+    return _draw(n, seed)
+
+
+def _mean_height(path: Path) -> float:
+    frame = read_table(path, [Column("x"), Column("z")], what="edge profile")
+    return float(frame["z"].mean())
+
+
+@pytest.mark.parametrize("blocks_per_task", [None, 1, 7])
+def test_cluster_results_equal_in_process_bit_for_bit(
+    address: str, blocks_per_task: int | None
+) -> None:
+    local = stack_chunks(map_chunks(_draw, 20_001, block_size=1000, seed=42))
+    remote = stack_chunks(
+        map_chunks(
+            _draw,
+            20_001,
+            block_size=1000,
+            seed=42,
+            scheduler=address,
+            blocks_per_task=blocks_per_task,
+        )
+    )
+    for a, b in zip(local, remote, strict=True):
+        assert a.tobytes() == b.tobytes()
+
+
+def test_cluster_progress_counts_every_item(address: str) -> None:
+    done: list[int] = []
+    map_chunks(_draw, 5000, block_size=512, seed=1, scheduler=address, progress=done.append)
+    assert sum(done) == 5000
+
+
+def test_local_scheduler_starts_and_stops_its_own_cluster() -> None:
+    local = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9))
+    remote = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9, scheduler="local:1"))
+    for a, b in zip(local, remote, strict=True):
+        assert a.tobytes() == b.tobytes()
+
+
+def test_killed_worker_is_survived(address: str, tmp_path: Path) -> None:
+    marker = tmp_path / "killed"
+    expected = stack_chunks(map_chunks(_draw, 6000, block_size=1000, seed=3))
+    got = stack_chunks(
+        map_chunks(
+            partial(_die_once, str(marker)),
+            6000,
+            block_size=1000,
+            seed=3,
+            scheduler=address,
+            blocks_per_task=1,
+        )
+    )
+    assert marker.exists()  # a worker really died
+    for a, b in zip(expected, got, strict=True):
+        assert a.tobytes() == b.tobytes()
+
+
+def _write_profiles(folder: Path, count: int) -> list[Path]:
+    paths = []
+    for i in range(count):
+        path = folder / f"edge_{i:02d}.csv"
+        z = np.linspace(0.0, 1.0, 5) + i
+        rows = "\n".join(f"{x:.1f},{v:.3f}" for x, v in zip(range(5), z, strict=True))
+        path.write_text(f"x,z\n{rows}\n")
+        paths.append(path)
+    return paths
+
+
+def test_corrupt_file_is_reported_by_name_and_the_rest_completes(
+    address: str, tmp_path: Path
+) -> None:
+    paths = _write_profiles(tmp_path, 12)
+    corrupt = paths[5]
+    corrupt.write_text("x,z\n0,1.0\n1,oops\n")
+    out = map_items(_mean_height, paths, scheduler=address, on_error="record", batch_size=3)
+    failures = [r for r in out if isinstance(r, ItemFailure)]
+    assert len(failures) == 1
+    assert failures[0].item == corrupt
+    assert "edge_05.csv" in failures[0].error and "row 3" in failures[0].error
+    for i, value in enumerate(out):
+        if i != 5:
+            assert value == pytest.approx(i + 0.5, abs=1e-12)
+
+
+def test_corrupt_file_raises_with_its_name_by_default(address: str, tmp_path: Path) -> None:
+    paths = _write_profiles(tmp_path, 4)
+    paths[2].write_text("x,z\n")
+    with pytest.raises(InputError, match="edge_02.csv"):
+        map_items(_mean_height, paths, scheduler=address)
+
+
+def test_streamed_items_arrive_once_each(address: str, tmp_path: Path) -> None:
+    paths = _write_profiles(tmp_path, 9)
+    seen = sorted(index for index, _ in iter_items(_mean_height, paths, scheduler=address))
+    assert seen == list(range(9))
