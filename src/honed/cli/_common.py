@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -22,10 +23,12 @@ __all__ = [
     "JsonOption",
     "QuietOption",
     "ReportOption",
+    "SchedulerOption",
     "emit",
     "fail_message",
     "parse_vector",
     "progress",
+    "progress_callback",
     "write_text_atomic",
 ]
 
@@ -47,6 +50,15 @@ ReportOption = Annotated[
     typer.Option("--report", metavar="FILE.html", help="Write a self-contained HTML report."),
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="ADDR",
+        help="Run on Dask (needs the 'scale' extra): local, local:N (N worker processes) or "
+        "tcp://HOST:PORT (an existing cluster). Default: in process. Results are identical.",
+    ),
+]
 
 
 def fail_message(exc: BaseException) -> str:
@@ -147,3 +159,35 @@ def progress(
         for item in items:
             yield item
             bar.advance(task)
+
+
+@contextlib.contextmanager
+def progress_callback(
+    *, total: int, description: str = "", quiet: bool = False
+) -> Iterator[Callable[[int], None]]:
+    """Yield an ``advance(n)`` callable driving a rich progress bar on stderr.
+
+    The bar is shown only when stderr is a terminal and ``quiet`` is false; otherwise the
+    callable does nothing.  Pass it as ``progress=`` to :mod:`honed.parallel` functions.
+    """
+    if quiet or not sys.stderr.isatty():
+        yield lambda n: None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(description, total=total)
+        yield lambda n: bar.advance(task, n)
