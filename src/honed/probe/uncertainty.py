@@ -1,0 +1,977 @@
+"""Uncertainty of a PLT probe calibration: linear propagation and Monte Carlo (GUM S1).
+
+The calibration h = [a; t] is the least-squares solution of Eq. (4),
+
+    δ_ij = n_j · (P_q,ij + t + γ_ij a) − d_j,
+
+and inherits the uncertainty of every input: the probe readings γ (standard deviation
+``sigma_gamma``), the CMM quill positions P_q (isotropic, ``sigma_quill`` per axis) and the
+artifact planes (n_j, d_j) from the touch-probe localization (a 4×4 covariance per facet).
+
+Two evaluations are offered and agree on a well-conditioned calibration:
+
+- :func:`propagate_uncertainty` -- the law of propagation of uncertainty (GUM, JCGM 100) with
+  the exact Jacobian of the least-squares estimator at the estimate, source by source.
+- :func:`run_monte_carlo` -- the Monte Carlo method of GUM Supplement 1 (JCGM 101): draw every
+  input from its distribution, re-solve the six-parameter least squares, and summarize the
+  distribution of h.  It is vectorized over trials (batched 6×6 normal equations) and draws
+  only the random numbers the estimator actually depends on (see :func:`plan_monte_carlo`).
+
+The Monte Carlo is split into chunks, each driven by a child of a
+:class:`numpy.random.SeedSequence` (:func:`simulate_trials` through :func:`honed.parallel.map_chunks`), so the same
+seed gives the same result however the chunks are scheduled (in-process here; on a cluster by
+the parallel layer).
+
+References
+----------
+JCGM 100:2008, *Evaluation of measurement data -- Guide to the expression of uncertainty in
+measurement* (GUM).  JCGM 101:2008, *Supplement 1 -- Propagation of distributions using a
+Monte Carlo method*.  Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
+doi:10.1115/1.1286256.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from honed._results import Result
+from honed._validation import as_array, check_choice
+from honed.errors import DegenerateError, InputError
+from honed.parallel import map_chunks
+from honed.probe.model import Artifact, Measurements, design_matrix, facet_rows
+
+__all__ = [
+    "LinearUncertainty",
+    "MonteCarloPlan",
+    "MonteCarloResult",
+    "UncertaintyEvaluation",
+    "artifact_covariance_from_sigmas",
+    "evaluate_uncertainty",
+    "plan_monte_carlo",
+    "propagate_uncertainty",
+    "run_monte_carlo",
+    "simulate_trials",
+    "solve_calibration",
+    "summarize_trials",
+]
+
+#: Names of the six calibration parameters, in the order of h in Eq. (5).
+PARAMETERS = ("ax", "ay", "az", "tx", "ty", "tz")
+_UNITS = {"a": "1", "t": "mm", "scale": "1", "covariance": "[1, mm] products"}
+
+
+# --------------------------------------------------------------------------------------------
+# Least squares and input checks
+# --------------------------------------------------------------------------------------------
+
+
+def solve_calibration(
+    measurements: Measurements, artifact: Artifact
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Linear least-squares h = [a; t] of Eq. (4), solved by QR of the design matrix.
+
+    Returns ``(h, residuals, G_inverse)`` where ``G_inverse`` = (AᵀA)⁻¹ (Eq. 6's G).
+
+    Raises
+    ------
+    DegenerateError
+        The design matrix is rank-deficient (Sec. 6's conditions fail).
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> q = np.zeros((6, 3))
+    >>> m = make_measurements([1, 1, 2, 2, 3, 3], q, [0.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    >>> h, r, _ = solve_calibration(m, art)  # a = 0, t = (1, 1, 1) fits exactly
+    >>> np.round(h, 12) + 0.0
+    array([0., 0., 0., 1., 1., 1.])
+    """
+    A, b = design_matrix(measurements, artifact)
+    gamma_ref = float(np.mean(measurements.gamma))
+    # Centre γ (t at mid stand-off) for conditioning; map back afterwards (t = t_mid − γ̄ a).
+    Ac = A.copy()
+    Ac[:, :3] -= gamma_ref * A[:, 3:]
+    q, r = np.linalg.qr(Ac)
+    diag = np.abs(np.diag(r))
+    if diag.min() <= 1e-12 * max(diag.max(), 1e-300) or A.shape[0] < 6:
+        raise DegenerateError(
+            "the calibration design matrix is rank-deficient (numerically); measure at least "
+            "three facets with independent normals, two or more distinct γ per facet "
+            "(Smith & Zheng, Sec. 6)"
+        )
+    hc = np.linalg.solve(r, q.T @ b)
+    rinv = np.linalg.solve(r, np.eye(6))
+    ginv_c = rinv @ rinv.T
+    # h = T hc with T = [[I, 0], [−γ̄ I, I]]
+    T = np.eye(6)
+    T[3:, :3] = -gamma_ref * np.eye(3)
+    h = T @ hc
+    ginv = T @ ginv_c @ T.T
+    return h, A @ h - b, ginv
+
+
+def _facet_covariance(
+    artifact: Artifact, artifact_covariance: ArrayLike | None
+) -> NDArray[np.float64]:
+    m = artifact.n_facets
+    if artifact_covariance is None:
+        if artifact.covariance is None:
+            return np.zeros((m, 4, 4))
+        return np.asarray(artifact.covariance, dtype=float)
+    cov = as_array(artifact_covariance, name="artifact_covariance")
+    if cov.shape != (m, 4, 4):
+        raise InputError(
+            f"artifact_covariance must have shape ({m}, 4, 4) (one 4x4 of [nx, ny, nz, d] per "
+            f"facet); got {cov.shape}"
+        )
+    sym = 0.5 * (cov + np.swapaxes(cov, 1, 2))
+    eig = np.linalg.eigvalsh(sym)
+    if np.any(eig < -1e-9 * np.maximum(np.abs(eig).max(axis=1, keepdims=True), 1e-300)):
+        j = int(np.argmin(eig.min(axis=1)))
+        raise InputError(
+            f"artifact_covariance of facet {int(artifact.facet[j])} is not positive "
+            "semi-definite; give a covariance matrix (symmetric, eigenvalues ≥ 0)"
+        )
+    return sym
+
+
+def artifact_covariance_from_sigmas(
+    artifact: Artifact,
+    *,
+    sigma_normal: float,
+    sigma_position: float,
+    centers: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """Per-facet covariance of [n, d] from a normal tilt and a plane-position uncertainty.
+
+    The normal is perturbed in its tangent plane with standard deviation ``sigma_normal``
+    [rad] per axis; the plane's position at ``centers[j]`` (the middle of the measured area,
+    default the point of the plane nearest the origin) has standard deviation
+    ``sigma_position`` [mm] along n_j, independent of the tilt.  With d = n·c the tilt then
+    moves d by δn·c, as a plane fit's covariance does.
+
+    Parameters
+    ----------
+    artifact : Artifact
+        The facet planes.
+    sigma_normal : float
+        Standard uncertainty of each tangential normal component [rad] (≥ 0).
+    sigma_position : float
+        Standard uncertainty of the plane position at the centre [mm] (≥ 0).
+    centers : array_like, shape (m, 3), optional
+        A point of each facet where the position uncertainty applies [mm].
+
+    Returns
+    -------
+    ndarray, shape (m, 4, 4)
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [0.0, 0.0, 0.0])
+    >>> cov = artifact_covariance_from_sigmas(art, sigma_normal=1e-4, sigma_position=1e-3)
+    >>> cov.shape, float(cov[0, 3, 3])
+    ((3, 4, 4), 1e-06)
+    """
+    sn = _check_nonnegative(sigma_normal, name="sigma_normal", unit="rad")
+    sp = _check_nonnegative(sigma_position, name="sigma_position", unit="mm")
+    n = artifact.normal
+    m = artifact.n_facets
+    c = n * artifact.offset[:, None] if centers is None else as_array(centers, name="centers")
+    if c.shape != (m, 3):
+        raise InputError(f"centers must have shape ({m}, 3), one point per facet; got {c.shape}")
+    tangent = np.eye(3)[None] - n[:, :, None] * n[:, None, :]
+    cov = np.zeros((m, 4, 4))
+    cov[:, :3, :3] = sn**2 * tangent
+    tc = np.einsum("jab,jb->ja", tangent, c)
+    cov[:, :3, 3] = sn**2 * tc
+    cov[:, 3, :3] = sn**2 * tc
+    cov[:, 3, 3] = sn**2 * np.einsum("ja,ja->j", c, tc) + sp**2
+    return cov
+
+
+def _check_nonnegative(value: float, *, name: str, unit: str) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number [{unit}]; got {value!r}") from None
+    if not np.isfinite(number) or number < 0.0:
+        raise InputError(f"{name} must be a finite number ≥ 0 [{unit}]; got {value!r}")
+    return number
+
+
+# --------------------------------------------------------------------------------------------
+# Linear propagation
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LinearUncertainty(Result):
+    """Law-of-propagation covariance of h = [a; t] with the contribution of each source.
+
+    Attributes
+    ----------
+    t, a : ndarray, shape (3,)
+        The estimate (linearization point) [mm], [1].
+    covariance : ndarray, shape (6, 6)
+        Total covariance of h, order ax ay az tx ty tz.
+    contributions : dict
+        ``{"gamma", "quill", "artifact"}`` → 6×6 covariance from that source alone.
+    t_stderr, a_stderr : ndarray, shape (3,)
+        Standard uncertainties [mm], [1].
+    scale, scale_stderr : float
+        |a| and its standard uncertainty.
+    """
+
+    t: NDArray[np.float64]
+    a: NDArray[np.float64]
+    covariance: NDArray[np.float64]
+    contributions: dict[str, NDArray[np.float64]]
+    t_stderr: NDArray[np.float64]
+    a_stderr: NDArray[np.float64]
+    scale: float
+    scale_stderr: float
+    sigma_gamma: float
+    sigma_quill: float
+
+    def interval(self, coverage: float = 0.95) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Symmetric interval h ± k·u with the Gaussian coverage factor k."""
+        from scipy.stats import norm
+
+        k = float(norm.ppf(0.5 + coverage / 2))
+        h = np.concatenate([self.a, self.t])
+        u = np.sqrt(np.diag(self.covariance))
+        return h - k * u, h + k * u
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {"units": _UNITS}
+
+
+def propagate_uncertainty(
+    measurements: Measurements,
+    artifact: Artifact,
+    *,
+    sigma_gamma: float,
+    sigma_quill: float = 0.0,
+    artifact_covariance: ArrayLike | None = None,
+) -> LinearUncertainty:
+    """Covariance of the linear calibration by the law of propagation of uncertainty.
+
+    The estimator h(z) solves the normal equations F = Aᵀ(A h − b) = 0, so its Jacobian with
+    respect to any input z is dh/dz = −G⁻¹ [(∂A/∂z)ᵀ r + Aᵀ ∂δ/∂z] with G = AᵀA (Eq. 6) and
+    r = A h − b, evaluated at the estimate.  The partial derivatives of the residual (Eq. 4)
+    are ∂δ/∂γ = n·a (Eq. 16), ∂δ/∂P_q = nᵀ (Eqs. 17–19), ∂δ/∂n = x (the measured point) and
+    ∂δ/∂d = −1.  The residual term keeps the Jacobian exact for data that do not fit exactly.
+
+    Parameters
+    ----------
+    measurements : Measurements
+        PLT readings.
+    artifact : Artifact
+        Facet planes; ``artifact.covariance`` is used unless ``artifact_covariance`` is given.
+    sigma_gamma : float
+        Standard uncertainty of a reading γ [mm] (≥ 0).
+    sigma_quill : float
+        Standard uncertainty of each quill coordinate [mm] (≥ 0, isotropic).
+    artifact_covariance : array_like, shape (m, 4, 4), optional
+        Covariance of [n_x, n_y, n_z, d] per facet, in the artifact's facet order.
+
+    Returns
+    -------
+    LinearUncertainty
+
+    Raises
+    ------
+    InputError
+        Negative or non-finite sigmas, a covariance of the wrong shape.
+    DegenerateError
+        The calibration is not solvable (Sec. 6).
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> m = make_measurements([1, 1, 2, 2, 3, 3], np.zeros((6, 3)), [0, 1, 0, 1, 0, 1])
+    >>> lin = propagate_uncertainty(m, art, sigma_gamma=0.0, sigma_quill=0.001)
+    >>> np.round(lin.t_stderr * 1000, 3)  # µm: a point at γ = 0 on each facet
+    array([1., 1., 1.])
+    """
+    sg = _check_nonnegative(sigma_gamma, name="sigma_gamma", unit="mm")
+    sq = _check_nonnegative(sigma_quill, name="sigma_quill", unit="mm")
+    cov_art = _facet_covariance(artifact, artifact_covariance)
+    h, r, ginv = solve_calibration(measurements, artifact)
+    A, _ = design_matrix(measurements, artifact)
+    rows = facet_rows(measurements, artifact)
+    n = artifact.normal[rows]
+    a = h[:3]
+    t = h[3:]
+    gamma = measurements.gamma
+    # γ: dδ_i/dγ_i = n·a (Eq. 16); ∂A_i/∂γ_i = [n_jᵀ, 0]
+    col = A * (n @ a)[:, None]
+    col[:, :3] += n * r[:, None]
+    jg = -(ginv @ col.T)  # (6, n)
+    cov_g = sg**2 * (jg @ jg.T)
+    # P_q: dδ_i/dP_i = n_jᵀ (Eqs. 17-19), isotropic: Σ A_iᵀ A_i = G
+    cov_q = sq**2 * ginv
+    # artifact: z_j = [n_j; d_j]
+    x = measurements.quill + t + gamma[:, None] * a  # Eq. (2)
+    cov_a = np.zeros((6, 6))
+    for j in range(artifact.n_facets):
+        if not np.any(cov_art[j]):
+            continue
+        sel = rows == j
+        Aj = A[sel]
+        dz = np.hstack([x[sel], -np.ones((int(sel.sum()), 1))])  # ∂δ/∂[n, d]
+        term = Aj.T @ dz  # (6, 4)
+        rj = r[sel]
+        term[:3, :3] += np.eye(3) * float(gamma[sel] @ rj)
+        term[3:, :3] += np.eye(3) * float(rj.sum())
+        jj = -(ginv @ term)
+        cov_a += jj @ cov_art[j] @ jj.T
+    cov = cov_g + cov_q + cov_a
+    cov = 0.5 * (cov + cov.T)
+    u = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    scale = float(np.linalg.norm(a))
+    grad = a / scale if scale > 0 else np.zeros(3)
+    scale_var = float(grad @ cov[:3, :3] @ grad)
+    return LinearUncertainty(
+        t=t,
+        a=a,
+        covariance=cov,
+        contributions={"gamma": cov_g, "quill": cov_q, "artifact": cov_a},
+        t_stderr=u[3:],
+        a_stderr=u[:3],
+        scale=scale,
+        scale_stderr=float(np.sqrt(max(scale_var, 0.0))),
+        sigma_gamma=sg,
+        sigma_quill=sq,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Monte Carlo (GUM Supplement 1)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloPlan:
+    """Everything a Monte Carlo chunk needs: nominal sums and noise factors (picklable).
+
+    The estimator depends on the readings of facet j only through a few sums, so the plan
+    keeps those sums and an orthonormal basis Q_j (k_j × r) of the span of the vectors they
+    are taken against (1, γ and the quill coordinates).  A trial then draws, per facet, the
+    r components of the γ noise and of the quill noise in that span (2r normals), the squared
+    length of the γ noise outside it (one χ²_{k_j−r} deviate) and its inner product with the
+    quill noise outside it (one normal), plus one normal per non-zero eigenvalue of the
+    facet's [n, d] covariance.  This is exact in distribution: the rest of the random
+    vector does not enter the least-squares solution.  For isotropic quill noise only its
+    component along the (perturbed, unit) facet normal matters, which is N(0, σ_q²) whatever
+    the normal.
+    """
+
+    method: str
+    gamma_ref: float
+    sigma_gamma: float
+    sigma_quill: float
+    normal: NDArray[np.float64]  # (m, 3)
+    offset: NDArray[np.float64]  # (m,)
+    artifact_sqrt: NDArray[np.float64]  # (m, 4, q) with cov = S Sᵀ
+    count: NDArray[np.float64]  # (m,) k_j
+    sum_g: NDArray[np.float64]  # (m,) Σ γ̃ (γ̃ = γ − γ_ref)
+    sum_g2: NDArray[np.float64]  # (m,) Σ γ̃²
+    sum_p: NDArray[np.float64]  # (m, 3) Σ P
+    sum_gp: NDArray[np.float64]  # (m, 3) Σ γ̃ P
+    one_q: NDArray[np.float64]  # (m, r) 1ᵀ Q
+    g_q: NDArray[np.float64]  # (m, r) γ̃ᵀ Q
+    p_q: NDArray[np.float64]  # (m, 3, r) Pᵀ Q
+    basis_mask: NDArray[np.float64]  # (m, r) 1 for a real basis vector, 0 for padding
+    chi2_dof: NDArray[np.float64]  # (m,) k_j − r_j
+    # raw nominal data for the direct method
+    rows: NDArray[np.intp]
+    gamma: NDArray[np.float64]
+    quill: NDArray[np.float64]
+
+    @property
+    def deviates_per_trial(self) -> int:
+        """Random numbers one trial draws."""
+        m, r = self.basis_mask.shape
+        count = m * int(self.artifact_sqrt.shape[2])
+        if self.method == "direct":
+            return count + 4 * int(self.gamma.shape[0])
+        n_dof = int(np.count_nonzero(self.chi2_dof > 0))
+        if self.sigma_gamma > 0:
+            count += m * r + n_dof  # ε in span(Q), |ε⊥|²
+        if self.sigma_quill > 0:
+            count += m * r + (n_dof if self.sigma_gamma > 0 else 0)  # u in span(Q), ε⊥·u⊥
+        return count
+
+
+def _sqrt_psd(cov: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m, 4, q) factors S_j with S_j S_jᵀ = cov_j, q the largest rank."""
+    w, v = np.linalg.eigh(cov)
+    tol = 1e-12 * np.maximum(w.max(axis=1, keepdims=True), 1e-300)
+    keep = w > tol
+    q = int(keep.sum(axis=1).max()) if cov.size else 0
+    out = np.zeros((cov.shape[0], 4, q))
+    for j in range(cov.shape[0]):
+        cols = v[j][:, keep[j]] * np.sqrt(w[j][keep[j]])
+        out[j, :, : cols.shape[1]] = cols
+    return out
+
+
+def plan_monte_carlo(
+    measurements: Measurements,
+    artifact: Artifact,
+    *,
+    sigma_gamma: float,
+    sigma_quill: float = 0.0,
+    artifact_covariance: ArrayLike | None = None,
+    method: str = "reduced",
+) -> MonteCarloPlan:
+    """Prepare a Monte Carlo evaluation (see :class:`MonteCarloPlan`).
+
+    Parameters
+    ----------
+    measurements, artifact
+        The calibration data; their values are the centres of the input distributions.
+    sigma_gamma : float
+        Standard deviation of the Gaussian γ noise [mm].
+    sigma_quill : float
+        Standard deviation of the isotropic Gaussian quill noise per axis [mm].
+    artifact_covariance : array_like, shape (m, 4, 4), optional
+        Gaussian covariance of [n, d] per facet (default ``artifact.covariance``).  A drawn
+        normal is re-normalized, d with it (the drawn plane is kept).
+    method : {"reduced", "direct"}
+        ``"reduced"`` draws only what the estimator depends on; ``"direct"`` perturbs every
+        γ and every quill coordinate and re-solves the full system (slower, for checking).
+
+    Returns
+    -------
+    MonteCarloPlan
+    """
+    check_choice(method, ("reduced", "direct"), name="method")
+    sg = _check_nonnegative(sigma_gamma, name="sigma_gamma", unit="mm")
+    sq = _check_nonnegative(sigma_quill, name="sigma_quill", unit="mm")
+    cov_art = _facet_covariance(artifact, artifact_covariance)
+    solve_calibration(measurements, artifact)  # solvability check (raises DegenerateError)
+    rows = facet_rows(measurements, artifact)
+    gamma_ref = float(np.mean(measurements.gamma))
+    g_all = measurements.gamma - gamma_ref
+    m = artifact.n_facets
+    bases: list[NDArray[np.float64]] = []
+    for j in range(m):
+        sel = rows == j
+        g = g_all[sel]
+        p = measurements.quill[sel]
+        mat = np.column_stack([np.ones(g.shape[0]), g, p])
+        u, s, _ = np.linalg.svd(mat, full_matrices=False)
+        rank = int(np.sum(s > 1e-12 * max(s[0], 1e-300))) if s.size else 0
+        bases.append(u[:, :rank])
+    r = max(b.shape[1] for b in bases)
+    count = np.zeros(m)
+    sum_g = np.zeros(m)
+    sum_g2 = np.zeros(m)
+    sum_p = np.zeros((m, 3))
+    sum_gp = np.zeros((m, 3))
+    one_q = np.zeros((m, r))
+    g_q = np.zeros((m, r))
+    p_q = np.zeros((m, 3, r))
+    mask = np.zeros((m, r))
+    dof = np.zeros(m)
+    for j in range(m):
+        sel = rows == j
+        g = g_all[sel]
+        p = measurements.quill[sel]
+        basis = bases[j]
+        rj = basis.shape[1]
+        count[j] = g.shape[0]
+        sum_g[j] = g.sum()
+        sum_g2[j] = g @ g
+        sum_p[j] = p.sum(axis=0)
+        sum_gp[j] = g @ p
+        one_q[j, :rj] = basis.sum(axis=0)
+        g_q[j, :rj] = g @ basis
+        p_q[j, :, :rj] = p.T @ basis
+        mask[j, :rj] = 1.0
+        dof[j] = g.shape[0] - rj
+    return MonteCarloPlan(
+        method=method,
+        gamma_ref=gamma_ref,
+        sigma_gamma=sg,
+        sigma_quill=sq,
+        normal=artifact.normal.copy(),
+        offset=artifact.offset.copy(),
+        artifact_sqrt=_sqrt_psd(cov_art),
+        count=count,
+        sum_g=sum_g,
+        sum_g2=sum_g2,
+        sum_p=sum_p,
+        sum_gp=sum_gp,
+        one_q=one_q,
+        g_q=g_q,
+        p_q=p_q,
+        basis_mask=mask,
+        chi2_dof=dof,
+        rows=rows,
+        gamma=g_all,
+        quill=measurements.quill.copy(),
+    )
+
+
+def _draw_planes(
+    plan: MonteCarloPlan, size: int, rng: np.random.Generator
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Drawn unit normals (m, T, 3) and offsets (m, T) of the facet planes."""
+    m = plan.normal.shape[0]
+    q = plan.artifact_sqrt.shape[2]
+    if q == 0:
+        return (
+            np.broadcast_to(plan.normal[:, None, :], (m, size, 3)),
+            np.broadcast_to(plan.offset[:, None], (m, size)),
+        )
+    eta = rng.standard_normal((m, size, q), dtype=np.float32)
+    dz = np.matmul(eta, plan.artifact_sqrt.transpose(0, 2, 1).astype(np.float32))  # (m, T, 4)
+    n = plan.normal[:, None, :] + dz[:, :, :3]
+    d = plan.offset[:, None] + dz[:, :, 3]
+    norm = np.sqrt(n[..., 0] ** 2 + n[..., 1] ** 2 + n[..., 2] ** 2)
+    return n / norm[..., None], d / norm
+
+
+def _solve_batched(
+    plan: MonteCarloPlan,
+    n: NDArray[np.float64],
+    s1: NDArray[np.float64],
+    s2: NDArray[np.float64],
+    beta_g: NDArray[np.float64],
+    beta_1: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Assemble G = Σ_j C_j ⊗ n_j n_jᵀ (Eqs. 6-7) and B (Eqs. 8-9) per trial and solve.
+
+    Arrays are laid out (m, T): facets first, trials contiguous.  t is mapped back from the
+    mid stand-off reference to the quill reference at the end.
+    """
+    size = n.shape[1]
+    k = plan.count[:, None]
+    G = np.empty((size, 6, 6))
+    for a_i in range(3):
+        for b_i in range(a_i, 3):
+            nn = n[..., a_i] * n[..., b_i]  # (m, T)
+            gaa = (s2 * nn).sum(axis=0)
+            gat = (s1 * nn).sum(axis=0)
+            gtt = (k * nn).sum(axis=0)
+            for (r0, c0), val in (((0, 0), gaa), ((0, 3), gat), ((3, 0), gat), ((3, 3), gtt)):
+                G[:, r0 + a_i, c0 + b_i] = val
+                G[:, r0 + b_i, c0 + a_i] = val
+    B = np.empty((size, 6))
+    for a_i in range(3):
+        B[:, a_i] = (beta_g * n[..., a_i]).sum(axis=0)
+        B[:, 3 + a_i] = (beta_1 * n[..., a_i]).sum(axis=0)
+    h = np.asarray(np.linalg.solve(G, B[:, :, None])[:, :, 0], dtype=np.float64)
+    h[:, 3:] -= plan.gamma_ref * h[:, :3]  # t = t_mid − γ_ref a
+    return h
+
+
+def simulate_trials(
+    plan: MonteCarloPlan, chunk_size: int, seed_sequence: np.random.SeedSequence
+) -> NDArray[np.float64]:
+    """Run ``chunk_size`` Monte Carlo trials; return their h = [a; t], shape (chunk_size, 6).
+
+    The unit of parallel work: a pure function of the plan, the size and the seed sequence.
+    Deviates are drawn in single precision (they scale perturbations of a few µm, so their
+    rounding is far below 10⁻⁹ mm); everything they are added to stays in double precision.
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> m = make_measurements([1, 1, 2, 2, 3, 3], np.zeros((6, 3)), [0, 1, 0, 1, 0, 1])
+    >>> plan = plan_monte_carlo(m, art, sigma_gamma=0.0, sigma_quill=0.0)
+    >>> simulate_trials(plan, 2, np.random.SeedSequence(1)).round(12) + 0.0
+    array([[0., 0., 0., 1., 1., 1.],
+           [0., 0., 0., 1., 1., 1.]])
+    """
+    size = int(chunk_size)
+    rng = np.random.default_rng(seed_sequence)
+    if plan.method == "direct":
+        return _simulate_direct(plan, size, rng)
+    n, d = _draw_planes(plan, size, rng)  # (m, T, 3), (m, T)
+    m, r = plan.basis_mask.shape
+    sg, sq = plan.sigma_gamma, plan.sigma_quill
+    has_dof = plan.chi2_dof > 0
+    mask = plan.basis_mask[:, None, :].astype(np.float32)
+    # Linear functionals of the γ noise: rows 1ᵀQ, γ̃ᵀQ, PᵀQ (x, y, z) per facet
+    functionals = np.concatenate(
+        [plan.one_q[:, None, :], plan.g_q[:, None, :], plan.p_q], axis=1
+    ).astype(np.float32)  # (m, 5, r)
+    zeros = np.zeros((m, size))
+    alpha = chi2 = None
+    if sg > 0:
+        alpha = rng.standard_normal((m, size, r), dtype=np.float32) * mask
+        chi2 = np.zeros((m, size), dtype=np.float32)
+        if np.any(has_dof):
+            dof = (plan.chi2_dof[has_dof] / 2.0).astype(np.float32)
+            chi2[has_dof] = 2.0 * rng.standard_gamma(
+                dof[:, None], size=(dof.size, size), dtype=np.float32
+            )
+        lin = np.matmul(alpha, functionals.transpose(0, 2, 1))  # (m, T, 5)
+        lin1, ling, linp = lin[..., 0], lin[..., 1], lin[..., 2:]
+        sq_norm = (alpha * alpha).sum(axis=2) + chi2  # εᵀε
+    else:
+        lin1 = ling = sq_norm = zeros
+        linp = np.zeros((m, size, 3))
+    s1 = plan.sum_g[:, None] + sg * lin1  # Σ γ̃ (m, T)
+    s2 = plan.sum_g2[:, None] + 2.0 * sg * ling + sg**2 * sq_norm  # Σ γ̃²
+    # b_i = d_j − n_j·P_i − σ_q u_i; Σb and Σγ̃b per facet
+    nsp = (n * plan.sum_p[:, None, :]).sum(axis=2)
+    nsgp = (n * (plan.sum_gp[:, None, :] + sg * linp)).sum(axis=2)
+    beta_1 = plan.count[:, None] * d - nsp
+    beta_g = d * s1 - nsgp
+    if sq > 0:
+        bq = rng.standard_normal((m, size, r), dtype=np.float32) * mask
+        ulin = np.matmul(bq, functionals[:, :2, :].transpose(0, 2, 1))  # (m, T, 2)
+        beta_1 = beta_1 - sq * ulin[..., 0]
+        cross = zeros
+        if alpha is not None and chi2 is not None:
+            cross = (alpha * bq).sum(axis=2)
+            if np.any(has_dof):
+                z = rng.standard_normal((int(has_dof.sum()), size), dtype=np.float32)
+                cross[has_dof] += np.sqrt(chi2[has_dof]) * z  # ε⊥·u⊥
+        beta_g = beta_g - sq * (ulin[..., 1] + sg * cross)
+    return _solve_batched(plan, n, s1, s2, beta_g, beta_1)
+
+
+def _simulate_direct(
+    plan: MonteCarloPlan, size: int, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Perturb every reading and quill coordinate; batched normal equations of Eq. (5)."""
+    n_mt, d_mt = _draw_planes(plan, size, rng)
+    n = np.transpose(n_mt, (1, 0, 2))  # (T, m, 3)
+    d = d_mt.T
+    npts = plan.gamma.shape[0]
+    eps = rng.standard_normal((size, npts))
+    dq = rng.standard_normal((size, npts, 3))
+    g = plan.gamma + plan.sigma_gamma * eps  # (T, n)
+    p = plan.quill + plan.sigma_quill * dq  # (T, n, 3)
+    ni = n[:, plan.rows]  # (T, n, 3)
+    b = d[:, plan.rows] - np.einsum("tia,tia->ti", ni, p)
+    A = np.concatenate([g[:, :, None] * ni, ni], axis=2)  # (T, n, 6)
+    G = np.einsum("tia,tib->tab", A, A)
+    B = np.einsum("tia,ti->ta", A, b)
+    h = np.linalg.solve(G, B[:, :, None])[:, :, 0]
+    h[:, 3:] -= plan.gamma_ref * h[:, :3]
+    return h
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MonteCarloResult(Result):
+    """Summary of the Monte Carlo distribution of h = [a; t] (GUM S1, Sec. 7).
+
+    Attributes
+    ----------
+    trials : int
+        Number of trials M.
+    mean, stderr : ndarray, shape (6,)
+        Mean and standard deviation of h over the trials (order ax ay az tx ty tz).
+    covariance : ndarray, shape (6, 6)
+    interval_low, interval_high : ndarray, shape (6,)
+        Probabilistically symmetric coverage interval (2.5 % and 97.5 % quantiles for 95 %).
+    scale_mean, scale_stderr : float
+        Mean and standard deviation of |a|.
+    deviates_per_trial : int
+        Random numbers drawn per trial.
+    samples : ndarray, shape (trials, 6)
+        The trials (not in ``to_dict()``).
+    """
+
+    _exclude_from_dict = ("samples",)
+
+    trials: int
+    method: str
+    coverage: float
+    mean: NDArray[np.float64]
+    stderr: NDArray[np.float64]
+    covariance: NDArray[np.float64]
+    interval_low: NDArray[np.float64]
+    interval_high: NDArray[np.float64]
+    scale_mean: float
+    scale_stderr: float
+    deviates_per_trial: int
+    seed: int | None
+    samples: NDArray[np.float64]
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {"parameters": list(PARAMETERS), "units": _UNITS}
+
+
+def summarize_trials(
+    samples: NDArray[np.float64],
+    *,
+    method: str = "reduced",
+    coverage: float = 0.95,
+    deviates_per_trial: int = 0,
+    seed: int | None = None,
+) -> MonteCarloResult:
+    """Summarize trial results (rows h = [a; t]) into a :class:`MonteCarloResult`."""
+    x = np.asarray(samples, dtype=float)
+    lo, hi = np.quantile(x, [0.5 - coverage / 2, 0.5 + coverage / 2], axis=0)
+    scale = np.linalg.norm(x[:, :3], axis=1)
+    cov = np.cov(x, rowvar=False)
+    return MonteCarloResult(
+        trials=int(x.shape[0]),
+        method=method,
+        coverage=float(coverage),
+        mean=x.mean(axis=0),
+        stderr=np.sqrt(np.diag(cov)),
+        covariance=cov,
+        interval_low=lo,
+        interval_high=hi,
+        scale_mean=float(scale.mean()),
+        scale_stderr=float(scale.std(ddof=1)),
+        deviates_per_trial=int(deviates_per_trial),
+        seed=seed,
+        samples=x,
+    )
+
+
+def run_monte_carlo(
+    plan: MonteCarloPlan,
+    *,
+    trials: int = 100_000,
+    seed: int | None = None,
+    chunk_size: int = 50_000,
+    coverage: float = 0.95,
+    scheduler: Any = None,
+    progress: Callable[[int], None] | None = None,
+) -> MonteCarloResult:
+    """Run the Monte Carlo of ``plan`` in seeded chunks and summarize it.
+
+    Chunk ``i`` of ``chunk_size`` trials is :func:`simulate_trials` driven by child ``i`` of
+    ``SeedSequence(seed)`` (through :func:`honed.parallel.map_chunks`), so the result depends
+    on ``seed``, ``trials`` and ``chunk_size`` only, not on where the chunks run.
+
+    Parameters
+    ----------
+    plan : MonteCarloPlan
+        From :func:`plan_monte_carlo`.
+    trials : int
+        Number of trials M (≥ 2).  GUM S1 suggests M ≥ 10⁴/(1 − p) for a coverage p.
+    seed : int, optional
+        Root seed; ``None`` is not reproducible.
+    chunk_size : int
+        Trials per chunk (bounds memory: about 1 kB per trial).
+    coverage : float
+        Coverage probability of the reported interval.
+    scheduler : optional
+        ``None`` (in process) or a :func:`honed.parallel.open_scheduler` spec.
+    progress : callable, optional
+        Called with the number of trials finished after each chunk (progress bars).
+
+    Returns
+    -------
+    MonteCarloResult
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> m = make_measurements([1] * 4 + [2] * 4 + [3] * 4, np.zeros((12, 3)), [0, 1, 2, 3] * 3)
+    >>> plan = plan_monte_carlo(m, art, sigma_gamma=0.001)
+    >>> mc = run_monte_carlo(plan, trials=20_000, seed=1)
+    >>> lin = propagate_uncertainty(m, art, sigma_gamma=0.001)
+    >>> bool(np.allclose(mc.stderr, np.sqrt(np.diag(lin.covariance)), rtol=0.03))
+    True
+    """
+    if int(trials) < 2:
+        raise InputError(f"trials must be at least 2; got {trials!r}")
+    if not 0.0 < coverage < 1.0:
+        raise InputError(f"coverage must be between 0 and 1; got {coverage!r}")
+    parts = map_chunks(
+        functools.partial(simulate_trials, plan),
+        int(trials),
+        block_size=int(chunk_size),
+        seed=seed,
+        scheduler=scheduler,
+        progress=progress,
+    )
+    return summarize_trials(
+        np.concatenate(parts),
+        method=plan.method,
+        coverage=coverage,
+        deviates_per_trial=plan.deviates_per_trial,
+        seed=seed,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Both together
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class UncertaintyEvaluation(Result):
+    """Linear propagation and Monte Carlo side by side.
+
+    ``agreement`` is the largest |u_MC / u_linear − 1| over the six parameters.
+    """
+
+    t: NDArray[np.float64]
+    a: NDArray[np.float64]
+    sigma_gamma: float
+    sigma_quill: float
+    sigma_gamma_source: str
+    linear: LinearUncertainty
+    monte_carlo: MonteCarloResult | None
+    agreement: float | None
+    n_points: int
+    warnings: tuple[str, ...] = ()
+
+    def summary(self) -> str:
+        """Plain-text table of the estimate and both uncertainties."""
+        h = np.concatenate([self.a, self.t])
+        u_lin = np.sqrt(np.diag(self.linear.covariance))
+        lines = [
+            f"inputs: sigma_gamma = {self.sigma_gamma * 1e3:.4g} um ({self.sigma_gamma_source}), "
+            f"sigma_quill = {self.sigma_quill * 1e3:.4g} um, {self.n_points} readings",
+            f"{'param':>5} {'estimate':>14} {'u linear':>11} {'u MC':>11} "
+            f"{'95% low (MC)':>14} {'95% high (MC)':>14}",
+        ]
+        for i, name in enumerate(PARAMETERS):
+            mc = self.monte_carlo
+            u_mc = f"{mc.stderr[i]:11.4g}" if mc else f"{'-':>11}"
+            lo = f"{mc.interval_low[i]:14.8g}" if mc else f"{'-':>14}"
+            hi = f"{mc.interval_high[i]:14.8g}" if mc else f"{'-':>14}"
+            lines.append(f"{name:>5} {h[i]:14.8g} {u_lin[i]:11.4g} {u_mc} {lo} {hi}")
+        lines.append(
+            f"scale |a| = {self.linear.scale:.8f} ± {self.linear.scale_stderr:.2g} (linear)"
+        )
+        if self.monte_carlo is not None:
+            lines.append(
+                f"Monte Carlo: {self.monte_carlo.trials} trials, "
+                f"{self.monte_carlo.deviates_per_trial} random numbers per trial; "
+                f"max |u_MC/u_lin - 1| = {self.agreement:.3g}"
+            )
+        lines.extend(f"warning: {w}" for w in self.warnings)
+        return "\n".join(lines)
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {
+            "parameters": list(PARAMETERS),
+            "units": {**_UNITS, "sigma_gamma": "mm", "sigma_quill": "mm"},
+        }
+
+
+def evaluate_uncertainty(
+    measurements: Measurements,
+    artifact: Artifact,
+    *,
+    sigma_gamma: float | None = None,
+    sigma_quill: float = 0.0,
+    artifact_covariance: ArrayLike | None = None,
+    trials: int = 100_000,
+    seed: int | None = None,
+    chunk_size: int = 50_000,
+    scheduler: Any = None,
+    progress: Callable[[int], None] | None = None,
+) -> UncertaintyEvaluation:
+    """Linear propagation and (``trials`` > 0) Monte Carlo of one calibration.
+
+    With ``sigma_gamma=None`` the reading noise is estimated from the calibration residuals:
+    s² = σ_γ² · mean((n·a)²) + σ_q² (Eq. 16), which attributes any form error of the facets to
+    the probe (conservative).
+
+    Parameters
+    ----------
+    measurements, artifact
+        Calibration data.
+    sigma_gamma : float, optional
+        Reading standard uncertainty [mm]; estimated from the residuals when omitted.
+    sigma_quill : float
+        Quill standard uncertainty per axis [mm].
+    artifact_covariance : array_like, shape (m, 4, 4), optional
+        Covariance of [n, d] per facet (default ``artifact.covariance``, else none).
+    trials : int
+        Monte Carlo trials; 0 skips the Monte Carlo.
+    seed : int, optional
+        Monte Carlo seed.
+    chunk_size : int
+        Trials per chunk.
+    scheduler : optional
+        Where the Monte Carlo chunks run (see :func:`honed.parallel.open_scheduler`).
+    progress : callable, optional
+        Progress callback (trials finished per chunk).
+
+    Returns
+    -------
+    UncertaintyEvaluation
+    """
+    warnings: list[str] = []
+    h, r, _ = solve_calibration(measurements, artifact)
+    sq = _check_nonnegative(sigma_quill, name="sigma_quill", unit="mm")
+    if sigma_gamma is None:
+        dof = measurements.n_points - 6
+        if dof < 1:
+            raise InputError(
+                "cannot estimate sigma_gamma from the residuals with 6 or fewer readings; "
+                "give sigma_gamma or measure more points"
+            )
+        s2 = float(r @ r) / dof
+        rows = facet_rows(measurements, artifact)
+        sens = float(np.mean((artifact.normal[rows] @ h[:3]) ** 2))
+        sg = float(np.sqrt(max(s2 - sq**2, 0.0) / sens))
+        source = "estimated from residuals"
+    else:
+        sg = _check_nonnegative(sigma_gamma, name="sigma_gamma", unit="mm")
+        source = "given"
+    linear = propagate_uncertainty(
+        measurements,
+        artifact,
+        sigma_gamma=sg,
+        sigma_quill=sq,
+        artifact_covariance=artifact_covariance,
+    )
+    mc: MonteCarloResult | None = None
+    agreement: float | None = None
+    if int(trials) > 0:
+        plan = plan_monte_carlo(
+            measurements,
+            artifact,
+            sigma_gamma=sg,
+            sigma_quill=sq,
+            artifact_covariance=artifact_covariance,
+        )
+        mc = run_monte_carlo(
+            plan,
+            trials=trials,
+            seed=seed,
+            chunk_size=chunk_size,
+            scheduler=scheduler,
+            progress=progress,
+        )
+        u_lin = np.sqrt(np.diag(linear.covariance))
+        ok = u_lin > 0
+        if np.any(ok):
+            agreement = float(np.max(np.abs(mc.stderr[ok] / u_lin[ok] - 1.0)))
+        if agreement is not None and agreement > 0.1:
+            warnings.append(
+                f"Monte Carlo and linear uncertainties differ by up to {agreement:.0%}; the "
+                "calibration is non-linear at this noise level: report the Monte Carlo interval"
+            )
+    return UncertaintyEvaluation(
+        t=h[3:],
+        a=h[:3],
+        sigma_gamma=sg,
+        sigma_quill=sq,
+        sigma_gamma_source=source,
+        linear=linear,
+        monte_carlo=mc,
+        agreement=agreement,
+        n_points=measurements.n_points,
+        warnings=tuple(warnings),
+    )
