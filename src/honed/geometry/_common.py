@@ -7,6 +7,7 @@ functions.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,8 +58,8 @@ def check_spread(
         if s[k] <= RANK_RTOL * s[0]:
             word = _SPAN_WORDS[k]
             raise DegenerateError(
-                f"the {n} points for a {feature} are {word} (relative spread "
-                f"{float(s[k] / s[0]):.3g} out of that {word} {'line' if k == 1 else 'plane'}); "
+                f"the {n} points for a {feature} are {word} (their spread off the best-fit "
+                f"{'line' if k == 1 else 'plane'} is {float(s[k] / s[0]):.3g} of their extent); "
                 f"{fix}"
             )
     return np.asarray(s, dtype=float)
@@ -105,8 +106,13 @@ def levenberg_marquardt(
     ``fun(p)`` returns ``(residuals, jacobian)``, or ``None`` where ``p`` is outside the
     model's domain (the step is then rejected like an uphill one).  Each step solves the
     damped problem ``[J; √λ D] δ = [−r; 0]`` by least squares (QR), not the normal equations.
-    Converged means the last step was below ``xtol`` relative to ``|p|`` (the cost can no
-    longer be lowered beyond rounding).  Returns ``(p, r, J, converged, iterations)``.
+
+    Convergence is judged on the undamped Gauss–Newton step ``δ = −J⁺r`` (the distance to
+    the stationary point to first order), never on a damped step, which damping alone can
+    make small.  Near the minimum of an ill-conditioned problem the decrease of the cost falls
+    below its rounding error, so cost comparisons can no longer steer; the iteration then
+    finishes with plain Gauss–Newton steps for as long as they contract.  Returns
+    ``(p, r, J, converged, iterations)``.
 
     References: Levenberg (1944), Q. Appl. Math. 2, 164; Marquardt (1963), J. SIAM 11, 431,
     doi:10.1137/0111030.
@@ -118,31 +124,71 @@ def levenberg_marquardt(
     r, jac = out
     cost = float(r @ r)
     lam = 1e-3
-    converged = False
+    eps = float(np.finfo(float).eps)
     iterations = 0
-    for iterations in range(1, max_iterations + 1):  # noqa: B007
+    while iterations < max_iterations:
+        iterations += 1
+        gauss_newton = np.linalg.lstsq(jac, -r, rcond=None)[0]
+        if _small(gauss_newton, p, xtol):
+            return p, r, jac, True, iterations
+        # Rounding error of the cost: each residual is a difference of numbers of size about
+        # max(|p|, 1) (the data are centred and scaled), so |δcost| ≲ 2 |r| √n ε max(|p|, 1).
+        noise = eps * (
+            16.0 * float(np.sqrt(cost * r.size)) * max(float(np.max(np.abs(p))), 1.0) + 64.0 * cost
+        )
+        predicted = float(np.sum((jac @ gauss_newton) ** 2))
+        if predicted <= noise:
+            break  # the cost can no longer tell better from worse: polish below
         diag = np.sqrt(np.maximum(np.sum(jac * jac, axis=0), 1e-300))
         while True:
             aug = np.vstack([jac, np.diag(np.sqrt(lam) * diag)])
             rhs = np.concatenate([-r, np.zeros(p.size)])
             step = np.linalg.lstsq(aug, rhs, rcond=None)[0]
-            small = float(np.linalg.norm(step)) <= xtol * (float(np.linalg.norm(p)) + xtol)
             trial = fun(p + step)
-            if trial is not None and float(trial[0] @ trial[0]) <= cost:
+            if trial is not None and float(trial[0] @ trial[0]) < cost:
                 p = p + step
                 r, jac = trial
                 cost = float(r @ r)
                 lam = max(lam / 10.0, 1e-12)
                 break
-            if small:
-                break
             lam *= 10.0
             if lam > 1e16:
-                return p, r, jac, False, iterations
-        if small:
-            converged = True
+                break
+        if lam > 1e16:
             break
-    return p, r, jac, converged, iterations
+    return _polish(fun, p, r, jac, iterations, max_iterations, xtol)
+
+
+def _small(step: NDArray[np.floating[Any]], p: FloatArray, tol: float) -> bool:
+    return float(np.linalg.norm(step)) <= tol * (float(np.linalg.norm(p)) + tol)
+
+
+def _polish(
+    fun: ResidualFunction,
+    p: FloatArray,
+    r: FloatArray,
+    jac: FloatArray,
+    iterations: int,
+    max_iterations: int,
+    xtol: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, bool, int]:
+    """Plain Gauss–Newton steps while they contract (the end game of an LM run)."""
+    previous = np.inf
+    root_eps = float(np.sqrt(np.finfo(float).eps))
+    for _ in range(50):
+        step = np.linalg.lstsq(jac, -r, rcond=None)[0]
+        size = float(np.linalg.norm(step))
+        if _small(step, p, xtol):
+            return p, r, jac, True, iterations
+        trial = fun(p + step) if size < previous else None
+        if trial is None or iterations >= max_iterations:
+            # Not contracting any more: the rounding floor if the step is tiny.
+            return p, r, jac, _small(step, p, root_eps), iterations
+        iterations += 1
+        previous = size
+        p = p + step
+        r, jac = trial
+    return p, r, jac, _small(np.linalg.lstsq(jac, -r, rcond=None)[0], p, root_eps), iterations
 
 
 def format_vector(values: FloatArray, digits: int = 6) -> str:
