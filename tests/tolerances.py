@@ -7,8 +7,43 @@ documented in docs/reproduction.md.  Keep one section per area.
 from __future__ import annotations
 
 # --- geometry -------------------------------------------------------------------------------
+# Known-answer (null-space) sets, issue 2: the fits must recover the feature built into the data
+# to 1e-9 mm and 1e-9 rad.  The data sit 1000-5000 mm from the origin, so their coordinates carry
+# ~5e-13 mm of rounding; the worst deviation found over 10 000 sets per feature is ~2e-11 mm.
+GEOMETRY_KNOWN_LENGTH_MM = 1e-9
+GEOMETRY_KNOWN_ANGLE_RAD = 1e-9
+# Noise-free points (exact feature): every method, algebraic ones included, is exact; relative
+# to the feature size, a few hundred ulps of the coordinates' magnitude (≤ 5000 mm / size).
+GEOMETRY_EXACT_RTOL = 1e-9
+# Rigid motions / reordering change only rounding: same results to this relative tolerance
+# (scaled by the data's extent; generous for short arcs, whose conditioning amplifies rounding).
+GEOMETRY_EQUIVARIANCE_RTOL = 1e-7
+# A least-squares optimum: a perturbed candidate may undercut it only by cost rounding.
+GEOMETRY_COST_RTOL = 1e-12
+# Reported standard errors against the scatter of seeded Monte Carlo estimates (400 trials):
+# the sample standard deviation has a relative standard error of 1/sqrt(2*400) = 3.5 %, so
+# 15 % is above four of its standard errors.
+GEOMETRY_STDERR_RTOL = 0.15
+# Short-arc bias test: "within its Monte-Carlo error" means within this many standard errors
+# of the mean (a fixed seed, so the test is deterministic; 3 s.e. keeps it meaningful).
+GEOMETRY_BIAS_SE = 3.0
 
 # --- probe ----------------------------------------------------------------------------------
+# probe-core (model, calibrate, localize, validate, performance, simulate)
+# Noise-free data exact by construction (issue 3 "done when"): t recovered to 1e-9 mm and a to
+# 1e-9; the data are built with ~1e-13 mm rounding so this leaves four orders of margin.
+PROBE_KNOWN_T_MM = 1e-9
+PROBE_KNOWN_A = 1e-9
+# Noise-free plane and line fits of exact data (localization, λ method, angle block): double
+# rounding of coordinates of magnitude ~500 mm.
+PROBE_EXACT_PLANE = 1e-10
+# A calibration's standard errors against the scatter of the estimates over seeded simulations:
+# with N = 300 trials the sample standard deviation of a standardized error has a relative
+# standard error 1/sqrt(2N) ≈ 0.04; 0.2 is five of those.
+PROBE_ZSCORE_STD_ATOL = 0.2
+# "In kind" reproduction of Tables 2–4 (Sec. 9): the simulated errors must be within a factor of
+# ten of the paper's (a single experiment, with unknown artifact size and position).
+PROBE_TABLE_FACTOR = 10.0
 
 # --- doe ------------------------------------------------------------------------------------
 
