@@ -14,4 +14,25 @@ Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1
 
 from __future__ import annotations
 
-__all__: list[str] = []
+from honed.edge.profile import (
+    Profile,
+    Surface,
+    extract_edge_profiles,
+    make_profile,
+    make_surface,
+)
+from honed.edge.radius import EdgeRadius, measure_edge_radii, measure_edge_radius
+from honed.edge.synthetic import EdgeTruth, synthesize_edge_profile
+
+__all__: list[str] = [
+    "EdgeRadius",
+    "EdgeTruth",
+    "Profile",
+    "Surface",
+    "extract_edge_profiles",
+    "make_profile",
+    "make_surface",
+    "measure_edge_radii",
+    "measure_edge_radius",
+    "synthesize_edge_profile",
+]

@@ -1,0 +1,294 @@
+"""Synthetic edge profiles with known truth, for accuracy studies and tests.
+
+The edge is a wedge of angle β whose sharp apex is rounded by a hone tangent to both faces.
+The hone is a rational quadratic Bézier curve with control points ``P0`` (separation point on
+the rake face, distance Sγ from the sharp apex), ``P1`` (the sharp apex, weight w = sin(β/2))
+and ``P2`` (separation point on the flank face, distance Sα).  It is a conic; for K = Sγ/Sα = 1
+it is exactly the circular arc of radius r = S·tan(β/2) tangent to both faces, so the same
+generator covers symmetric circular hones and asymmetric ("waterfall"/"trumpet") hones.
+
+Faces: the rake face (γ) is on the left (smaller x) of an untilted profile, the flank face (α)
+on the right; the edge points to +z.
+
+References
+----------
+Denkena, B., Biermann, D., 2014, "Cutting edge geometries", CIRP Annals 63(2), pp. 631-653.
+doi:10.1016/j.cirp.2014.05.009 (form factors Sγ, Sα, K, Δr).
+Piegl, L., Tiller, W., 1997, *The NURBS Book*, 2nd ed., Springer, Sec. 7.3 (circular arcs as
+rational quadratic Bézier curves).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from honed._results import Result
+from honed._validation import as_rng, check_choice, check_positive
+from honed.edge.profile import Profile
+from honed.errors import InputError
+
+__all__ = ["EdgeTruth", "edge_model_curve", "synthesize_edge_profile"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EdgeTruth(Result):
+    """The true geometry behind a synthetic profile (lengths [µm], angles [deg]).
+
+    ``radius_um`` is the radius of the circular hone with the same mean form factor
+    S̄ = (Sγ + Sα)/2, i.e. r = S̄·tan(β/2); for K = 1 the hone is exactly that circle and
+    ``center_um`` is its centre.
+    """
+
+    radius_um: float
+    wedge_angle_deg: float
+    k_factor: float
+    s_gamma_um: float
+    s_alpha_um: float
+    s_bar_um: float
+    delta_r_um: float
+    apex_um: NDArray[np.float64]
+    center_um: NDArray[np.float64]
+    bisector_deg: float
+    tilt_deg: float
+    noise_um: float
+    step_um: float
+    n_spikes: int
+    n_dropouts: int
+    sampling: str
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {"units": {"length": "um", "angle": "deg"}}
+
+
+def _bezier(
+    p0: NDArray[np.float64],
+    p1: NDArray[np.float64],
+    p2: NDArray[np.float64],
+    w: float,
+    t: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Rational quadratic Bézier points at parameters ``t`` (weights 1, w, 1)."""
+    b0 = (1.0 - t) ** 2
+    b1 = 2.0 * t * (1.0 - t) * w
+    b2 = t**2
+    den = b0 + b1 + b2
+    return (b0[:, None] * p0 + b1[:, None] * p1 + b2[:, None] * p2) / den[:, None]
+
+
+def edge_model_curve(
+    *,
+    wedge_angle_deg: float,
+    s_gamma_um: float,
+    s_alpha_um: float,
+    flank_length_um: float,
+    n_hone: int = 2001,
+) -> NDArray[np.float64]:
+    """Polyline of the edge contour in the apex frame (apex at 0, bisector +z), left to right.
+
+    Parameters
+    ----------
+    wedge_angle_deg : float
+        Wedge angle β [deg].
+    s_gamma_um, s_alpha_um : float
+        Distances from the sharp apex to the separation points on the left (rake) and right
+        (flank) faces [µm].
+    flank_length_um : float
+        Length of each straight face drawn beyond the apex [µm].
+    n_hone : int
+        Points on the hone.
+
+    Returns
+    -------
+    ndarray, shape (n_hone + 2, 2)
+        (x, z) vertices [µm].
+
+    Examples
+    --------
+    >>> c = edge_model_curve(wedge_angle_deg=90.0, s_gamma_um=10.0, s_alpha_um=10.0,
+    ...                      flank_length_um=50.0, n_hone=5)
+    >>> float(np.hypot(*(c[3] - [0.0, -10.0 * np.sqrt(2.0)])))  # on the r = 10 circle
+    10.0
+    """
+    half = math.radians(wedge_angle_deg) / 2.0
+    t_left = np.array([-math.sin(half), -math.cos(half)])
+    t_right = np.array([math.sin(half), -math.cos(half)])
+    p0 = s_gamma_um * t_left
+    p2 = s_alpha_um * t_right
+    hone = _bezier(p0, np.zeros(2), p2, math.sin(half), np.linspace(0.0, 1.0, n_hone))
+    far_left = max(flank_length_um, s_gamma_um * 1.01) * t_left
+    far_right = max(flank_length_um, s_alpha_um * 1.01) * t_right
+    return np.vstack([far_left, hone, far_right])
+
+
+def synthesize_edge_profile(
+    *,
+    radius_um: float,
+    wedge_angle_deg: float = 90.0,
+    k_factor: float = 1.0,
+    tilt_deg: float = 0.0,
+    offset_um: tuple[float, float] = (0.0, 0.0),
+    step_um: float | None = None,
+    length_um: float | None = None,
+    noise_um: float = 0.0,
+    spike_fraction: float = 0.0,
+    spike_um: float | None = None,
+    dropout_slope_deg: float | None = None,
+    dropout_probability: float = 1.0,
+    sampling: str = "height",
+    rng: np.random.Generator | int | None = None,
+) -> tuple[Profile, EdgeTruth]:
+    """Simulate a measured edge profile with known truth.
+
+    Parameters
+    ----------
+    radius_um : float
+        Hone radius r [µm] (for K ≠ 1: the circle with the same mean form factor S̄).
+    wedge_angle_deg : float
+        Wedge angle β [deg], between 10 and 170.
+    k_factor : float
+        Form factor K = Sγ/Sα [-]; 1 is a circular hone, > 1 leans towards the rake face.
+    tilt_deg : float
+        Rotation of the edge in the profile plane [deg] (positive counter-clockwise); each face
+        must stay visible from above: |tilt| < 90 - β/2.
+    offset_um : (float, float)
+        Position of the sharp apex (x, z) [µm].
+    step_um : float, optional
+        Sampling step along x [µm]; default ``length_um / 500``.
+    length_um : float, optional
+        Profile length [µm], centred on the apex; default ``max(8 r, 40)``.
+    noise_um : float
+        Standard deviation of Gaussian height noise [µm] (normal to the surface for
+        ``sampling="contour"``).
+    spike_fraction : float
+        Fraction of points replaced by spikes [-].
+    spike_um : float, optional
+        Typical spike height [µm]; spikes are ±``spike_um``·U(0.5, 1.5); default
+        ``max(20 noise_um, 2 µm)``.
+    dropout_slope_deg : float, optional
+        Points where the true surface is steeper than this [deg] become dropouts (NaN) with
+        probability ``dropout_probability`` (the instrument's slope limit).
+    dropout_probability : float
+        Probability of a dropout on a too-steep slope [-].
+    sampling : {"height", "contour"}
+        ``"height"``: a height map, z sampled at regular x with vertical noise;
+        ``"contour"``: points evenly spaced along the contour with noise normal to it (then
+        sorted by x).
+    rng : numpy.random.Generator, int or None
+        Random source.
+
+    Returns
+    -------
+    profile : Profile
+    truth : EdgeTruth
+
+    Raises
+    ------
+    InputError
+        Out-of-range parameters.
+
+    Examples
+    --------
+    >>> prof, truth = synthesize_edge_profile(radius_um=25.0, wedge_angle_deg=90.0, rng=1)
+    >>> prof.n_points, round(truth.delta_r_um, 3)
+    (501, 10.355)
+    """
+    r = check_positive(radius_um, name="radius_um", unit="µm")
+    beta_deg = float(wedge_angle_deg)
+    if not 10.0 <= beta_deg <= 170.0:
+        raise InputError(f"wedge_angle_deg must be between 10 and 170; got {wedge_angle_deg!r}")
+    k = check_positive(k_factor, name="k_factor")
+    check_choice(sampling, ("height", "contour"), name="sampling")
+    if abs(tilt_deg) >= 90.0 - beta_deg / 2.0:
+        raise InputError(
+            f"tilt_deg={tilt_deg!r} hides a face of a {beta_deg:g}° wedge from above; "
+            f"keep |tilt| below {90.0 - beta_deg / 2.0:g}°"
+        )
+    if noise_um < 0 or not math.isfinite(noise_um):
+        raise InputError(f"noise_um must be zero or positive; got {noise_um!r}")
+    if not 0.0 <= spike_fraction < 0.5:
+        raise InputError(f"spike_fraction must be in [0, 0.5); got {spike_fraction!r}")
+    gen = as_rng(rng)
+    length = max(8.0 * r, 40.0) if length_um is None else check_positive(length_um, name="length")
+    step = length / 500.0 if step_um is None else check_positive(step_um, name="step_um")
+    half = math.radians(beta_deg) / 2.0
+    s_bar = r / math.tan(half)
+    s_gamma = 2.0 * s_bar * k / (1.0 + k)
+    s_alpha = 2.0 * s_bar / (1.0 + k)
+    curve = edge_model_curve(
+        wedge_angle_deg=beta_deg,
+        s_gamma_um=s_gamma,
+        s_alpha_um=s_alpha,
+        flank_length_um=2.0 * length + 4.0 * s_bar,
+        n_hone=20001,
+    )
+    # Δr: distance from the sharp apex to the hone along the bisector (x = 0 in this frame).
+    i = int(np.searchsorted(curve[:, 0], 0.0))
+    a, b = curve[i - 1], curve[i]
+    delta_r = -float(a[1] + (b[1] - a[1]) * (0.0 - a[0]) / (b[0] - a[0]))
+    tilt = math.radians(tilt_deg)
+    rot = np.array([[math.cos(tilt), -math.sin(tilt)], [math.sin(tilt), math.cos(tilt)]])
+    offset = np.asarray(offset_um, dtype=float)
+    world = curve @ rot.T + offset
+    center_local = np.array([0.0, -r / math.sin(half)])
+    center = rot @ center_local + offset
+    n_spikes = 0
+    if sampling == "height":
+        x = offset[0] + np.arange(-length / 2.0, length / 2.0 + 0.5 * step, step)
+        z_true = np.interp(x, world[:, 0], world[:, 1])
+        slope = np.gradient(z_true, x)
+        z = z_true + (gen.normal(0.0, noise_um, x.size) if noise_um > 0 else 0.0)
+    else:
+        seg = np.hypot(*np.diff(world, axis=0).T)
+        arc = np.concatenate([[0.0], np.cumsum(seg)])
+        mid = float(np.interp(offset[0], world[:, 0], arc))
+        s = mid + np.arange(-length / 2.0, length / 2.0 + 0.5 * step, step)
+        px = np.interp(s, arc, world[:, 0])
+        pz = np.interp(s, arc, world[:, 1])
+        tx, tz = np.gradient(px), np.gradient(pz)
+        norm = np.hypot(tx, tz)
+        nx, nz = -tz / norm, tx / norm
+        e = gen.normal(0.0, noise_um, s.size) if noise_um > 0 else np.zeros(s.size)
+        x, z = px + e * nx, pz + e * nz
+        order = np.argsort(x, kind="stable")
+        x, z = x[order], z[order]
+        keep = np.concatenate([[True], np.diff(x) > 0])
+        x, z = x[keep], z[keep]
+        slope = np.gradient(np.interp(x, world[:, 0], world[:, 1]), x)
+    if spike_fraction > 0:
+        height = max(20.0 * noise_um, 2.0) if spike_um is None else float(spike_um)
+        n_spikes = int(round(spike_fraction * x.size))
+        idx = gen.choice(x.size, size=n_spikes, replace=False)
+        sign = gen.choice([-1.0, 1.0], size=n_spikes)
+        z = np.array(z, dtype=float)
+        z[idx] += sign * height * gen.uniform(0.5, 1.5, n_spikes)
+    z = np.array(z, dtype=float)
+    n_dropouts = 0
+    if dropout_slope_deg is not None:
+        steep = np.degrees(np.arctan(np.abs(slope))) > float(dropout_slope_deg)
+        lost = steep & (gen.uniform(size=x.size) < dropout_probability)
+        n_dropouts = int(np.count_nonzero(lost))
+        z[lost] = np.nan
+    truth = EdgeTruth(
+        radius_um=r,
+        wedge_angle_deg=beta_deg,
+        k_factor=k,
+        s_gamma_um=s_gamma,
+        s_alpha_um=s_alpha,
+        s_bar_um=s_bar,
+        delta_r_um=delta_r,
+        apex_um=offset.copy(),
+        center_um=center,
+        bisector_deg=90.0 + float(tilt_deg),
+        tilt_deg=float(tilt_deg),
+        noise_um=float(noise_um),
+        step_um=step,
+        n_spikes=n_spikes,
+        n_dropouts=n_dropouts,
+        sampling=sampling,
+    )
+    return Profile(x=np.asarray(x, dtype=float), z=z, source="synthetic"), truth
