@@ -1,0 +1,256 @@
+"""Report sections for the probe calibration (Smith & Zheng): residuals, approach angles, Tables 1–4."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from honed.probe.calibrate import ProbeCalibration
+from honed.probe.localize import Localization
+from honed.probe.model import Measurements
+from honed.probe.performance import PerformanceTest
+from honed.probe.simulate import TABLE1, Experiment
+from honed.probe.validate import Validation
+from honed.report.figures import figure_to_svg, new_figure
+from honed.report.html import Block, Figure, KeyValues, Pre, Section, Table, Text
+
+__all__ = [
+    "PAPER_TABLES",
+    "calibration_section",
+    "experiment_sections",
+    "localization_section",
+    "performance_section",
+    "validation_section",
+]
+
+#: Tables 2–4 of Smith & Zheng (facets 1–3): ε_n [1e-3 rad], ε_d [mm], ε_r [mm].
+PAPER_TABLES: dict[str, dict[str, tuple[float, float, float]]] = {
+    "eps_n_mrad": {"plt-a": (0.76, 3.21, 1.07), "plt-b": (0.37, 0.34, 0.41)},
+    "eps_d_mm": {"plt-a": (3.328, -0.203, 3.296), "plt-b": (-0.006, -0.013, -0.021)},
+    "eps_r_mm": {
+        "plt-a": (0.119, 0.401, 0.133),
+        "plt-b": (0.019, 0.010, 0.018),
+        "touch": (0.005, 0.006, 0.007),
+    },
+}
+
+
+def _residual_figure(cal: ProbeCalibration, measurements: Measurements) -> Figure:
+    fig, ax = new_figure(width=6.4, height=3.4)
+    for f in np.unique(measurements.facet):
+        sel = measurements.facet == f
+        ax.plot(
+            measurements.gamma[sel],
+            cal.residuals[sel] * 1e3,
+            "o",
+            markersize=3,
+            label=f"facet {int(f)}",
+        )
+    ax.axhline(0.0, color="0.5", linewidth=0.8)
+    ax.set_xlabel("reading γ [mm]")
+    ax.set_ylabel("residual δ [µm]")
+    ax.legend(fontsize=7)
+    return Figure(
+        figure_to_svg(fig),
+        caption="Calibration residuals δ_ij = n_j·(P_q + t + γ a) − d_j (Eq. 4) per facet.",
+    )
+
+
+def calibration_section(
+    cal: ProbeCalibration,
+    measurements: Measurements | None = None,
+    *,
+    title: str = "PLT probe calibration",
+    level: int = 2,
+) -> Section:
+    """Estimates, conditioning, and per-facet residuals and approach angles."""
+    blocks: list[Block] = [
+        KeyValues(
+            {
+                "method": cal.method,
+                "t [mm]": ", ".join(f"{v:.6f}" for v in cal.t),
+                "u(t) [µm]": ", ".join(f"{v * 1e3:.3g}" for v in cal.t_stderr),
+                "a": ", ".join(f"{v:.8f}" for v in cal.a),
+                "u(a)": ", ".join(f"{v:.2g}" for v in cal.a_stderr),
+                "|a| (scale)": f"{cal.scale:.8f} ± {cal.scale_stderr:.2g}",
+                "residual rms [µm]": cal.residual_rms * 1e3,
+                "rank": cal.rank,
+                "κ(G), t at the quill (Sec. 8)": cal.condition_number,
+                "κ(G), t at the mid stand-off": cal.condition_number_mid,
+            },
+            caption="Calibration parameters (Eq. 2) with standard uncertainties.",
+        ),
+        Table(
+            [
+                "facet",
+                "k",
+                "rms [µm]",
+                "range [µm]",
+                "approach θ [deg]",
+                "|n·a| (Eq. 16)",
+                "γ min [mm]",
+                "γ max [mm]",
+            ],
+            [
+                [
+                    f.facet,
+                    f.n_points,
+                    f.residual_rms * 1e3,
+                    f.residual_range * 1e3,
+                    f.approach_angle_deg,
+                    f.sensitivity,
+                    f.gamma_min,
+                    f.gamma_max,
+                ]
+                for f in cal.facets
+            ],
+            caption="Residuals and approach angles θ_j = acos(n_j·(−â)) per facet.",
+            digits=5,
+        ),
+    ]
+    if measurements is not None:
+        blocks.append(_residual_figure(cal, measurements))
+    blocks.extend(Text(f"Warning: {w}") for w in cal.warnings)
+    return Section(title, blocks, level=level)
+
+
+def localization_section(
+    loc: Localization, *, title: str = "Artifact localization", level: int = 2
+) -> Section:
+    """Facet planes from touch points with their uncertainties."""
+    rows = [
+        [
+            f.facet,
+            f.n_points,
+            *(float(v) for v in f.normal),
+            f.offset,
+            f.offset_stderr * 1e3,
+            f.residual_range * 1e3,
+        ]
+        for f in loc.facets
+    ]
+    blocks: list[Block] = [
+        Table(
+            ["facet", "k", "nx", "ny", "nz", "d [mm]", "u(d) [µm]", "range [µm]"],
+            rows,
+            caption=f"Planes n·x = d, tip radius {loc.tip_radius:g} mm compensated (Eq. 1).",
+            digits=9,
+        )
+    ]
+    blocks.extend(Text(f"Warning: {w}") for w in loc.warnings)
+    return Section(title, blocks, level=level)
+
+
+def validation_section(
+    val: Validation,
+    *,
+    probe: str | None = None,
+    touch_range: Sequence[float] | None = None,
+    title: str = "Validation against reference planes",
+    level: int = 2,
+) -> Section:
+    """ε_n, ε_d, ε_r per facet (Tables 2–4), both plane fits, with the paper's values."""
+    facets = [int(f) for f in val.facet]
+    blocks: list[Block] = []
+    comps = [c for c in (val.lambda_method, val.orthogonal) if c is not None]
+    for key, label, scale, attr in (
+        ("eps_n_mrad", "Table 2: ε_n = acos(n_p·n_ideal) [1e-3 rad] (Eq. 26)", 1e3, "eps_n_rad"),
+        ("eps_d_mm", "Table 3: ε_d = d_ideal − d_p [mm] (Eq. 27)", 1.0, "eps_d"),
+        ("eps_r_mm", "Table 4: ε_r = range(d_p − n_p·P_i) [mm] (Eq. 28)", 1.0, "eps_r"),
+    ):
+        rows: list[list[object]] = []
+        for comp in comps:
+            values = getattr(comp, attr) * scale
+            rows.append([f"honed, {comp.method} fit", *(float(v) for v in values)])
+        if key == "eps_r_mm" and touch_range is not None:
+            rows.append(["honed, touch probe", *(float(v) for v in touch_range)])
+        if probe is not None and len(facets) == 3:
+            for name, values_paper in PAPER_TABLES[key].items():
+                if name == probe or (key == "eps_r_mm" and name == "touch"):
+                    rows.append([f"paper, {name.upper().replace('-', '_')}", *values_paper])
+        blocks.append(Table(["", *(f"facet {f}" for f in facets)], rows, caption=label, digits=4))
+    blocks.extend(Text(f"Warning: {w}") for w in val.warnings)
+    return Section(title, blocks, level=level)
+
+
+def performance_section(
+    results: dict[str, PerformanceTest],
+    *,
+    title: str = "Probe performance (Table 1)",
+    level: int = 3,
+) -> Section:
+    """ROR, SDR, ABL of angle-block scans next to Table 1."""
+    rows: list[list[object]] = []
+    for name, r in results.items():
+        paper = TABLE1.get(name)
+        rows.append(
+            [
+                name,
+                r.ror_um,
+                paper["ror_um"] if paper else None,
+                r.sdr_um,
+                paper["sdr_um"] if paper else None,
+                r.abl_arcmin,
+                paper["abl_arcmin"] if paper else None,
+            ]
+        )
+    return Section(
+        title,
+        [
+            Table(
+                [
+                    "probe",
+                    "ROR [µm]",
+                    "paper",
+                    "SDR [µm]",
+                    "paper",
+                    "ABL [arcmin]",
+                    "paper",
+                ],
+                rows,
+                caption=(
+                    "Line fit to a simulated 5-arcmin angle-block scan (100 points over 20 mm) "
+                    "with the SDR of Table 1 as reading noise; ABL of a noise-only probe is "
+                    "statistical, the paper's PLT_A value reflects systematic errors."
+                ),
+                digits=4,
+            )
+        ],
+        level=level,
+    )
+
+
+def experiment_sections(exp: Experiment, *, level: int = 3) -> list[Section]:
+    """The simulated nine-step validation: localization, calibration, Tables 2–4."""
+    name = exp.probe.upper().replace("-", "_")
+    intro = Section(
+        f"Simulated experiment, {name}",
+        [
+            Text(
+                f"Three-facet artifact, α = {exp.body_calibration.facet_angle_deg:g}°, "
+                f"{exp.measurements_calibration.n_points} PLT readings at each position, reading "
+                f"noise {exp.noise_gamma * 1e3:g} µm (SDR of Table 1), touch-probe noise "
+                f"{exp.noise_touch * 1e3:g} µm, seed {exp.seed}. True t = "
+                f"{np.round(exp.t_true, 4).tolist()} mm, a = {np.round(exp.a_true, 6).tolist()}."
+            ),
+            Pre(exp.calibration.summary()),
+        ],
+        level=level,
+    )
+    return [
+        intro,
+        calibration_section(
+            exp.calibration,
+            exp.measurements_calibration,
+            title=f"Calibration (step 4), {name}",
+            level=level + 1,
+        ),
+        validation_section(
+            exp.validation,
+            probe=exp.probe,
+            touch_range=[f.residual_range for f in exp.localization_validation.facets],
+            title=f"Validation (step 9), {name}",
+            level=level + 1,
+        ),
+    ]
