@@ -1,0 +1,559 @@
+"""Experimental designs: 2^k and 2^(k-p) factorials, central composite and Box-Behnken.
+
+The fractional factorial of Subhas et al. (2000), Table 2, is the half replicate of 2^5 with
+the generator E = ABCD (defining relation I = +ABCDE, resolution V), followed by four centre
+points (trials 17-20 of Table 3).  Coded levels follow Table 4:
+``x = (2 u - (u_max + u_min)) / (u_max - u_min)``.
+
+References
+----------
+Subhas, B. K., Bhat, R., Ramachandra, K., Balakrishna, H. K. (2000). J. Manuf. Sci. Eng.
+PII S1087-1357(00)01704-4.
+Box, G. E. P., Hunter, J. S. (1961). The 2^(k-p) fractional factorial designs. Technometrics
+3(3), 311-351. doi:10.1080/00401706.1961.10489951.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from honed._results import Result
+from honed._validation import as_array, as_rng, check_choice
+from honed.errors import DegenerateError, InputError
+
+__all__ = [
+    "Design",
+    "code_factors",
+    "decode_factors",
+    "design_box_behnken",
+    "design_central_composite",
+    "design_fractional_factorial",
+    "design_full_factorial",
+    "factor_letters",
+]
+
+FloatArray = NDArray[np.float64]
+FactorBounds = Mapping[str, tuple[float, float]]
+
+_LETTERS = "ABCDEFGHJKLMNOPQRSTUVWXYZ"  # I is the identity, as in Box & Hunter (1961)
+
+
+def factor_letters(count: int) -> tuple[str, ...]:
+    """Letters A, B, C, ... (skipping I) naming factors in generators and words.
+
+    Examples
+    --------
+    >>> factor_letters(10)
+    ('A', 'B', 'C', 'D', 'E', 'F', 'G', 'H', 'J', 'K')
+    """
+    if count > len(_LETTERS):
+        raise InputError(f"at most {len(_LETTERS)} factors are supported; got {count}")
+    return tuple(_LETTERS[:count])
+
+
+def _check_factors(factors: FactorBounds) -> tuple[tuple[str, ...], FloatArray, FloatArray]:
+    if not isinstance(factors, Mapping) or not factors:
+        raise InputError(
+            "factors must be a non-empty mapping of name to (low, high), e.g. {'v': (10, 38)}"
+        )
+    names = tuple(str(n) for n in factors)
+    lows, highs = [], []
+    for name in names:
+        bounds = factors[name]
+        try:
+            low, high = (float(b) for b in bounds)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"factor {name!r} must have bounds (low, high); got {bounds!r}"
+            ) from None
+        if not (np.isfinite(low) and np.isfinite(high)) or not low < high:
+            raise InputError(
+                f"factor {name!r} needs finite bounds with low < high; got low={low:g}, "
+                f"high={high:g}"
+            )
+        lows.append(low)
+        highs.append(high)
+    return names, np.array(lows), np.array(highs)
+
+
+def code_factors(natural: ArrayLike, low: ArrayLike, high: ArrayLike) -> FloatArray:
+    """Natural to coded units, Table 4: ``x = (2 u - (u_max + u_min)) / (u_max - u_min)``.
+
+    Examples
+    --------
+    >>> code_factors([[10.0, 0.13], [38.0, 0.04]], [10, 0.04], [38, 0.22])
+    array([[-1.,  0.],
+           [ 1., -1.]])
+    """
+    u = np.asarray(natural, dtype=float)
+    lo = np.asarray(low, dtype=float)
+    hi = np.asarray(high, dtype=float)
+    return (2.0 * u - (hi + lo)) / (hi - lo)  # Table 4
+
+
+def decode_factors(coded: ArrayLike, low: ArrayLike, high: ArrayLike) -> FloatArray:
+    """Coded to natural units (inverse of Table 4): ``u = (u_max + u_min)/2 + x (u_max - u_min)/2``.
+
+    Examples
+    --------
+    >>> decode_factors([[-1.0, 0.0]], [10, 0.04], [38, 0.22])
+    array([[10.  ,  0.13]])
+    """
+    x = np.asarray(coded, dtype=float)
+    lo = np.asarray(low, dtype=float)
+    hi = np.asarray(high, dtype=float)
+    return 0.5 * (hi + lo) + 0.5 * x * (hi - lo)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Design(Result):
+    """A design in run order, coded and natural, with its alias structure.
+
+    Attributes
+    ----------
+    factor_names : tuple of str
+        Factor names; ``letters`` gives their generator letters (A, B, ...).
+    low, high : ndarray
+        Natural bounds mapped to coded -1 and +1 [factor units].
+    coded, natural : ndarray, shape (n, k)
+        The runs in run order, coded and in natural units.
+    point_type : tuple of str
+        ``factorial``, ``center`` or ``axial`` per run.
+    run : ndarray of int
+        Run number (1..n, the order to perform them in).
+    standard_order : ndarray of int
+        Each run's position (1-based) in the standard (Yates) order.
+    generators : tuple of str
+        Generators such as ``"E=ABCD"``.
+    defining_relation : tuple of str
+        Words of the defining relation with sign, e.g. ``("+ABCDE",)``; empty for a full design.
+    resolution : int or None
+        Length of the shortest word; ``None`` for a full factorial (no aliasing).
+    aliases : dict
+        For each main effect and two-factor interaction (``"A"``, ``"AB"``), its aliases up to
+        three letters, with sign.
+    treatment : tuple of str
+        Treatment-combination labels of the runs (factors at their high level, ``(1)`` for all
+        low, ``centre``/``axial`` otherwise), as in Table 2's last column.
+    """
+
+    kind: str
+    factor_names: tuple[str, ...]
+    letters: tuple[str, ...]
+    low: FloatArray
+    high: FloatArray
+    coded: FloatArray
+    natural: FloatArray
+    point_type: tuple[str, ...]
+    run: NDArray[np.int64]
+    standard_order: NDArray[np.int64]
+    generators: tuple[str, ...] = ()
+    defining_relation: tuple[str, ...] = ()
+    resolution: int | None = None
+    aliases: dict[str, list[str]]
+    treatment: tuple[str, ...]
+    axial_distance: float | None = None
+
+    @property
+    def n_runs(self) -> int:
+        return int(self.coded.shape[0])
+
+    def columns(self) -> dict[str, list[float] | list[int] | list[str]]:
+        """The design as columns: ``run``, one per factor (natural units), ``point_type``."""
+        out: dict[str, list[float] | list[int] | list[str]] = {"run": self.run.tolist()}
+        for j, name in enumerate(self.factor_names):
+            out[name] = [float(v) for v in self.natural[:, j]]
+        out["point_type"] = list(self.point_type)
+        return out
+
+    def summary(self) -> str:
+        lines = [
+            f"{self.kind}: {self.n_runs} runs, {len(self.factor_names)} factors "
+            f"({', '.join(f'{ltr}={n}' for ltr, n in zip(self.letters, self.factor_names, strict=True))})"
+        ]
+        if self.generators:
+            lines.append(f"generators: {', '.join(self.generators)}")
+            lines.append(f"defining relation: I = {' = '.join(self.defining_relation)}")
+            lines.append(f"resolution: {_roman(self.resolution or 0)}")
+        counts = {t: self.point_type.count(t) for t in ("factorial", "axial", "center")}
+        lines.append(", ".join(f"{v} {k}" for k, v in counts.items() if v))
+        return "\n".join(lines)
+
+
+def _roman(value: int) -> str:
+    numerals = ["", "I", "II", "III", "IV", "V", "VI", "VII", "VIII", "IX", "X"]
+    return numerals[value] if 0 <= value < len(numerals) else str(value)
+
+
+def _parse_generator(
+    text: str, letters: Sequence[str], names: Sequence[str]
+) -> tuple[int, int, frozenset[int]]:
+    """``"E=ABCD"`` (or ``"r=v*f*d*alpha"``, ``"E=-ABCD"``) -> (target, sign, base set)."""
+    if not isinstance(text, str) or text.count("=") != 1:
+        raise InputError(
+            f"generator {text!r} must look like 'E=ABCD' (a factor letter, '=', a product of "
+            "other factor letters)"
+        )
+    left, right = (part.strip() for part in text.split("="))
+    index = {ltr: i for i, ltr in enumerate(letters)} | {n: i for i, n in enumerate(names)}
+    if left not in index:
+        raise InputError(
+            f"generator {text!r} defines {left!r}, which is not a factor; use one of "
+            f"{', '.join(letters)}"
+        )
+    sign = 1
+    if right.startswith("-"):
+        sign, right = -1, right[1:].strip()
+    elif right.startswith("+"):
+        right = right[1:].strip()
+    parts = [p.strip() for p in right.split("*")] if "*" in right else list(right)
+    base: set[int] = set()
+    for part in parts:
+        if part not in index:
+            raise InputError(
+                f"generator {text!r} uses {part!r}, which is not a factor letter; use "
+                f"{', '.join(letters)}"
+            )
+        if index[part] in base:
+            raise InputError(f"generator {text!r} repeats {part!r}; each letter once")
+        base.add(index[part])
+    if len(base) < 2:
+        raise InputError(
+            f"generator {text!r} needs at least two factors on the right (E=ABCD); a single "
+            "one would alias two main effects"
+        )
+    return index[left], sign, frozenset(base)
+
+
+def _word(indices: frozenset[int], letters: Sequence[str]) -> str:
+    return "".join(letters[i] for i in sorted(indices))
+
+
+def _factorial_core(
+    names: Sequence[str], generators: Sequence[str]
+) -> tuple[FloatArray, tuple[str, ...], tuple[str, ...], int | None, dict[str, list[str]]]:
+    k = len(names)
+    letters = factor_letters(k)
+    parsed = [_parse_generator(g, letters, names) for g in generators]
+    targets = [t for t, _, _ in parsed]
+    if len(set(targets)) != len(targets):
+        raise InputError("each generator must define a different factor; a factor is defined twice")
+    base = [i for i in range(k) if i not in targets]
+    for g, (_target, _, right) in zip(generators, parsed, strict=True):
+        if not right <= set(base):
+            raise InputError(
+                f"generator {g!r} uses a generated factor on the right; write it with base "
+                f"factors {', '.join(letters[i] for i in base)} only"
+            )
+    if len(base) < 1:
+        raise InputError("a design needs at least one base factor")
+    n_base = len(base)
+    # Standard (Yates) order: the first base factor changes fastest.
+    levels = np.array(list(itertools.product((-1.0, 1.0), repeat=n_base)))[:, ::-1]
+    coded = np.zeros((levels.shape[0], k))
+    coded[:, base] = levels
+    for target, sign, right in parsed:
+        coded[:, target] = sign * np.prod(coded[:, sorted(right)], axis=1)
+    # Defining relation: the group generated by the words (target + right).
+    words: dict[frozenset[int], int] = {}
+    gens = [(right | {target}, sign) for target, sign, right in parsed]
+    for r in range(1, len(gens) + 1):
+        for combo in itertools.combinations(gens, r):
+            word: frozenset[int] = frozenset()
+            sign = 1
+            for w, s in combo:
+                word = word ^ w
+                sign *= s
+            words[word] = sign
+    relation = tuple(
+        f"{'+' if s > 0 else '-'}{_word(w, letters)}"
+        for w, s in sorted(words.items(), key=lambda ws: (len(ws[0]), _word(ws[0], letters)))
+    )
+    resolution = min((len(w) for w in words), default=None)
+    if resolution is not None and resolution < 3:
+        raise DegenerateError(
+            f"the generators {', '.join(generators)} alias two main effects (a word of length "
+            f"{resolution}); use generators with at least two letters on the right"
+        )
+    effects = [frozenset([i]) for i in range(k)] + [
+        frozenset(p) for p in itertools.combinations(range(k), 2)
+    ]
+    aliases: dict[str, list[str]] = {}
+    for effect in effects:
+        chain = []
+        for w, s in words.items():
+            other = effect ^ w
+            if 0 < len(other) <= 3:
+                chain.append((len(other), f"{'' if s > 0 else '-'}{_word(other, letters)}"))
+        aliases[_word(effect, letters)] = [name for _, name in sorted(chain)]
+    return coded, letters, relation, resolution, aliases
+
+
+def _treatment_labels(
+    coded: FloatArray, point_type: Sequence[str], names: Sequence[str]
+) -> tuple[str, ...]:
+    labels = []
+    for row, kind in zip(coded, point_type, strict=True):
+        if kind == "factorial":
+            high = [n for n, x in zip(names, row, strict=True) if x > 0]
+            labels.append("".join(high) if all(len(n) == 1 for n in names) else "·".join(high))
+            if not high:
+                labels[-1] = "(1)"
+        else:
+            labels.append(kind)
+    return tuple(labels)
+
+
+def _finish(
+    *,
+    kind: str,
+    names: tuple[str, ...],
+    letters: tuple[str, ...],
+    low: FloatArray,
+    high: FloatArray,
+    coded: FloatArray,
+    point_type: list[str],
+    randomize: bool,
+    rng: np.random.Generator | int | None,
+    generators: Sequence[str] = (),
+    relation: tuple[str, ...] = (),
+    resolution: int | None = None,
+    aliases: dict[str, list[str]] | None = None,
+    axial_distance: float | None = None,
+) -> Design:
+    n = coded.shape[0]
+    order = as_rng(rng).permutation(n) if randomize else np.arange(n)
+    coded = coded[order]
+    types = tuple(point_type[i] for i in order)
+    return Design(
+        kind=kind,
+        factor_names=names,
+        letters=letters,
+        low=low,
+        high=high,
+        coded=coded,
+        natural=decode_factors(coded, low, high),
+        point_type=types,
+        run=np.arange(1, n + 1, dtype=np.int64),
+        standard_order=(order + 1).astype(np.int64),
+        generators=tuple(generators),
+        defining_relation=relation,
+        resolution=resolution,
+        aliases=aliases or {},
+        treatment=_treatment_labels(coded, types, names),
+        axial_distance=axial_distance,
+    )
+
+
+def _check_center(center: int) -> int:
+    if isinstance(center, bool) or not isinstance(center, int | np.integer) or center < 0:
+        raise InputError(f"center must be a whole number of centre runs >= 0; got {center!r}")
+    return int(center)
+
+
+def design_fractional_factorial(
+    factors: FactorBounds,
+    *,
+    generators: Sequence[str] = (),
+    center: int = 0,
+    randomize: bool = False,
+    rng: np.random.Generator | int | None = None,
+) -> Design:
+    """Two-level fractional factorial 2^(k-p) from generators, plus centre points.
+
+    Parameters
+    ----------
+    factors : mapping of str to (float, float)
+        Factor name -> (low, high) in natural units; letters A, B, ... follow this order.
+    generators : sequence of str
+        One per generated factor, e.g. ``["E=ABCD"]`` (``"E=-ABCD"`` for the other half).
+        Empty for the full 2^k design.
+    center : int
+        Number of centre runs appended (coded 0) [-].
+    randomize : bool
+        Randomize the run order (``rng`` seeds it); ``standard_order`` keeps the Yates order.
+    rng : numpy.random.Generator, int or None
+        Seed or generator for the randomization.
+
+    Returns
+    -------
+    Design
+        Runs, defining relation, resolution and aliases.
+
+    Raises
+    ------
+    InputError
+        Bad bounds or generators.
+    DegenerateError
+        Generators that alias main effects with each other.
+
+    Examples
+    --------
+    Table 2 of Subhas et al. (2000):
+
+    >>> d = design_fractional_factorial(
+    ...     {"v": (10, 38), "f": (0.04, 0.22), "d": (0.25, 1.0), "alpha": (-6, 6), "r": (0.4, 1.2)},
+    ...     generators=["E=ABCD"], center=4)
+    >>> d.defining_relation, d.resolution, d.n_runs
+    (('+ABCDE',), 5, 20)
+    >>> d.aliases["AB"]
+    ['CDE']
+    """
+    names, low, high = _check_factors(factors)
+    center = _check_center(center)
+    coded, letters, relation, resolution, aliases = _factorial_core(names, generators)
+    kind = f"2^{len(names)}" if not generators else f"2^({len(names)}-{len(generators)})"
+    if center:
+        coded = np.vstack([coded, np.zeros((center, len(names)))])
+    types = ["factorial"] * (coded.shape[0] - center) + ["center"] * center
+    return _finish(
+        kind=f"{kind} fractional factorial" if generators else f"{kind} full factorial",
+        names=names,
+        letters=letters,
+        low=low,
+        high=high,
+        coded=coded,
+        point_type=types,
+        randomize=randomize,
+        rng=rng,
+        generators=generators,
+        relation=relation,
+        resolution=resolution,
+        aliases=aliases,
+    )
+
+
+def design_full_factorial(
+    factors: FactorBounds,
+    *,
+    center: int = 0,
+    randomize: bool = False,
+    rng: np.random.Generator | int | None = None,
+) -> Design:
+    """Full two-level factorial 2^k plus centre points (see :func:`design_fractional_factorial`).
+
+    Examples
+    --------
+    >>> design_full_factorial({"a": (0, 1), "b": (0, 1)}).coded.tolist()
+    [[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]]
+    """
+    return design_fractional_factorial(factors, center=center, randomize=randomize, rng=rng)
+
+
+def design_central_composite(
+    factors: FactorBounds,
+    *,
+    alpha: str | float = "rotatable",
+    generators: Sequence[str] = (),
+    center: int = 4,
+    randomize: bool = False,
+    rng: np.random.Generator | int | None = None,
+) -> Design:
+    """Central composite design: 2^(k-p) cube, 2k axial points at ±alpha, centre points.
+
+    Parameters
+    ----------
+    factors : mapping of str to (float, float)
+        Name -> (low, high): the cube's levels (coded ±1) [factor units].
+    alpha : {"rotatable", "face"} or float
+        Axial distance in coded units: ``(n_cube)^(1/4)`` (rotatable), 1 (face-centred, axial
+        points stay inside the bounds), or a number > 0.  Rotatable axial points lie outside
+        [low, high] in natural units.
+    generators, center, randomize, rng
+        As in :func:`design_fractional_factorial`.
+
+    Examples
+    --------
+    >>> d = design_central_composite({"a": (0, 1), "b": (0, 1)}, center=3)
+    >>> d.n_runs, round(d.axial_distance, 4)
+    (11, 1.4142)
+    """
+    names, low, high = _check_factors(factors)
+    center = _check_center(center)
+    cube, letters, relation, resolution, aliases = _factorial_core(names, generators)
+    k = len(names)
+    if isinstance(alpha, str):
+        check_choice(alpha, ("rotatable", "face"), name="alpha")
+        distance = float(cube.shape[0]) ** 0.25 if alpha == "rotatable" else 1.0
+    else:
+        distance = float(as_array(alpha, name="alpha"))
+        if distance <= 0:
+            raise InputError(f"alpha must be > 0 (coded axial distance); got {alpha!r}")
+    axial = np.zeros((2 * k, k))
+    for j in range(k):
+        axial[2 * j, j] = -distance
+        axial[2 * j + 1, j] = distance
+    coded = np.vstack([cube, axial, np.zeros((center, k))])
+    types = ["factorial"] * cube.shape[0] + ["axial"] * (2 * k) + ["center"] * center
+    return _finish(
+        kind="central composite",
+        names=names,
+        letters=letters,
+        low=low,
+        high=high,
+        coded=coded,
+        point_type=types,
+        randomize=randomize,
+        rng=rng,
+        generators=generators,
+        relation=relation,
+        resolution=resolution,
+        aliases=aliases,
+        axial_distance=distance,
+    )
+
+
+def design_box_behnken(
+    factors: FactorBounds,
+    *,
+    center: int = 3,
+    randomize: bool = False,
+    rng: np.random.Generator | int | None = None,
+) -> Design:
+    """Box-Behnken design: a 2^2 factorial in each factor pair, the others at 0, plus centres.
+
+    This is the classic Box & Behnken (1960) construction for 3 to 5 factors (for 6 or more
+    it gives a valid three-level design with more runs than their balanced-block versions).
+
+    Examples
+    --------
+    >>> d = design_box_behnken({"a": (0, 1), "b": (0, 1), "c": (0, 1)})
+    >>> d.n_runs, sorted(set(d.coded.ravel().tolist()))
+    (15, [-1.0, 0.0, 1.0])
+
+    References
+    ----------
+    Box, G. E. P., Behnken, D. W. (1960). Technometrics 2(4), 455-475.
+    doi:10.1080/00401706.1960.10489912.
+    """
+    names, low, high = _check_factors(factors)
+    center = _check_center(center)
+    k = len(names)
+    if k < 3:
+        raise InputError(
+            f"a Box-Behnken design needs at least 3 factors; got {k} (use a central composite)"
+        )
+    rows = []
+    for i, j in itertools.combinations(range(k), 2):
+        for a, b in itertools.product((-1.0, 1.0), repeat=2):
+            row = np.zeros(k)
+            row[i], row[j] = b, a
+            rows.append(row)
+    coded = np.vstack([np.array(rows), np.zeros((center, k))])
+    types = ["factorial"] * len(rows) + ["center"] * center
+    return _finish(
+        kind="Box-Behnken",
+        names=names,
+        letters=factor_letters(k),
+        low=low,
+        high=high,
+        coded=coded,
+        point_type=types,
+        randomize=randomize,
+        rng=rng,
+    )

@@ -1,0 +1,593 @@
+"""Global maximization of the composite desirability over the factor box.
+
+The composite desirability ``D`` (Eq. 13) is zero wherever any response leaves its acceptable
+range, which in practice is most of the box (the dimensional-instability band of Subhas et al.
+is a thin slab), and it has kinks at every target.  A local or evolutionary search started at
+random mostly sees ``D = 0`` and returns zero or a poor local optimum.  The method here:
+
+1. **Screen** the box with a scrambled Sobol sequence (plus the centre and the vertices) and
+   score each point by a *feasibility-aware surrogate*: the weighted mean of each response's
+   ``log d`` continued linearly (C¹) below the feasible region, so infeasible points are ranked
+   by how far they are from feasibility instead of all scoring zero.
+2. **Refine** the best distinct candidates locally with SLSQP on the exact epigraph form of
+   ``max log D``: maximize ``Σ w_i τ_i / Σ w_i`` subject to ``τ_i ≤ s_i log u_i`` for each
+   side of each desirability ramp and ``τ_i ≤ 0``.  This removes the kinks of target goals and
+   of the clipping at ``d = 1``; the constraints are smooth.
+3. With **discrete steps** (the paper's search), enumerate the lattice exactly when it has at
+   most ``max_enumeration`` points; otherwise round the continuous optima to the lattice and
+   hill-climb on it.
+
+The best point, its responses and d's, and the distinct alternative local optima are returned.
+
+References
+----------
+Derringer, G., Suich, R. (1980). J. Quality Technol. 12(4), 214-219.
+doi:10.1080/00224065.1980.11980968.
+Subhas, B. K. et al. (2000). J. Manuf. Sci. Eng. PII S1087-1357(00)01704-4.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import optimize, stats
+
+from honed._results import Result
+from honed._validation import as_rng, warn
+from honed.doe.designs import FactorBounds, _check_factors
+from honed.doe.desirability import DesirabilityGoal
+from honed.errors import DegenerateError, InputError
+
+__all__ = [
+    "DesirabilityOptimum",
+    "DesirabilityPoint",
+    "evaluate_desirability",
+    "optimize_desirability",
+]
+
+FloatArray = NDArray[np.float64]
+ResponseFunction = Callable[[FloatArray], FloatArray]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DesirabilityPoint(Result):
+    """One factor setting with its predicted responses and desirabilities."""
+
+    factors: dict[str, float]
+    responses: dict[str, float]
+    desirability: dict[str, float]
+    overall: float
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DesirabilityOptimum(Result):
+    """The maximum composite desirability and the distinct alternative optima.
+
+    Attributes
+    ----------
+    factors, responses, desirability : dict
+        The best setting [factor units], its predicted responses [response units] and each
+        goal's d [-].
+    overall : float
+        Composite desirability D at the best setting [-].
+    alternatives : list of DesirabilityPoint
+        Other distinct local optima (or best distinct lattice points), best first.
+    method : str
+        ``continuous``, ``enumeration`` (whole lattice) or ``lattice search``.
+    feasible_fraction : float
+        Fraction of the screening points with D > 0 (how narrow the feasible region is) [-].
+    n_evaluations : int
+        Number of response-model evaluations (points).
+    """
+
+    factors: dict[str, float]
+    responses: dict[str, float]
+    desirability: dict[str, float]
+    overall: float
+    alternatives: list[DesirabilityPoint]
+    method: str
+    feasible_fraction: float
+    n_evaluations: int
+    steps: dict[str, float | None]
+    warnings: tuple[str, ...] = ()
+
+    def point(self) -> DesirabilityPoint:
+        """The best setting as a :class:`DesirabilityPoint`."""
+        return DesirabilityPoint(
+            factors=self.factors,
+            responses=self.responses,
+            desirability=self.desirability,
+            overall=self.overall,
+        )
+
+    def summary(self) -> str:
+        lines = [f"maximum composite desirability D = {self.overall:.4f} ({self.method})"]
+        lines.append("factors: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.factors.items()))
+        lines.append("responses: " + ", ".join(f"{k} = {v:.6g}" for k, v in self.responses.items()))
+        lines.append(
+            "desirability: " + ", ".join(f"{k} = {v:.4f}" for k, v in self.desirability.items())
+        )
+        lines.append(f"feasible fraction of the box (screening): {self.feasible_fraction:.4g}")
+        for i, alt in enumerate(self.alternatives, 1):
+            where = ", ".join(f"{k}={v:.4g}" for k, v in alt.factors.items())
+            lines.append(f"alternative {i}: D = {alt.overall:.4f} at {where}")
+        lines.extend(f"warning: {w}" for w in self.warnings)
+        return "\n".join(lines)
+
+
+class _Problem:
+    """Vectorized responses, desirabilities and surrogate on the unit cube."""
+
+    def __init__(
+        self,
+        names: tuple[str, ...],
+        low: FloatArray,
+        high: FloatArray,
+        responses: Mapping[str, ResponseFunction],
+        goals: Mapping[str, DesirabilityGoal],
+    ) -> None:
+        self.names = names
+        self.low = low
+        self.span = high - low
+        self.response_names = tuple(responses)
+        self.functions = tuple(responses.values())
+        self.goal_names = tuple(goals)
+        self.goals = tuple(goals.values())
+        self.goal_index = [self.response_names.index(g) for g in self.goal_names]
+        self.weights = np.array([g.weight for g in self.goals])
+        self.n_evaluations = 0
+        # Pieces of the epigraph form: (goal index, side) with side 0 rise / 1 fall.
+        self.pieces: list[tuple[int, int]] = []
+        for i, g in enumerate(self.goals):
+            self.pieces.append((i, 0))
+            if g.goal == "target":
+                self.pieces.append((i, 1))
+
+    def natural(self, z: FloatArray) -> FloatArray:
+        return self.low + np.atleast_2d(z) * self.span
+
+    def responses(self, z: FloatArray) -> FloatArray:
+        x = self.natural(z)
+        self.n_evaluations += x.shape[0]
+        with np.errstate(all="ignore"):
+            cols = [np.asarray(f(x), dtype=float).reshape(-1) for f in self.functions]
+        out = np.column_stack(cols) if cols else np.zeros((x.shape[0], 0))
+        return np.where(np.isfinite(out), out, np.nan)
+
+    def desirabilities(self, y: FloatArray) -> FloatArray:
+        cols = [
+            g.evaluate(np.nan_to_num(y[:, j], nan=-np.inf if g.goal == "maximize" else np.inf))
+            for g, j in zip(self.goals, self.goal_index, strict=True)
+        ]
+        d = np.column_stack(cols) if cols else np.ones((y.shape[0], 0))
+        return np.where(np.isnan(y[:, self.goal_index]), 0.0, d)
+
+    def overall(self, d: FloatArray) -> FloatArray:
+        with np.errstate(divide="ignore"):
+            logs = np.where(d > 0, np.log(np.where(d > 0, d, 1.0)), -np.inf)
+        return np.exp(logs @ self.weights / self.weights.sum())
+
+    def surrogate(self, y: FloatArray) -> FloatArray:
+        """Weighted mean of the C¹-extended log d (finite everywhere)."""
+        cols = []
+        for g, j in zip(self.goals, self.goal_index, strict=True):
+            yj = y[:, j]
+            s = g.smooth_log(np.where(np.isfinite(yj), yj, 0.0))
+            cols.append(np.where(np.isfinite(yj), s, -1e12))
+        return np.column_stack(cols) @ self.weights / self.weights.sum()
+
+    def piece_values(self, y: FloatArray) -> FloatArray:
+        """Smooth log of each ramp side (not capped at 0): the epigraph constraints."""
+        from honed.doe.desirability import _LOG_KNEE as knee
+
+        out = np.empty((y.shape[0], len(self.pieces)))
+        for col, (i, side) in enumerate(self.pieces):
+            g = self.goals[i]
+            yj = np.nan_to_num(y[:, self.goal_index[i]], nan=0.0)
+            if g.goal == "maximize":
+                u, s = (yj - g.low) / (g.high - g.low), g.shape
+            elif g.goal == "minimize":
+                u, s = (g.high - yj) / (g.high - g.low), g.shape
+            elif side == 0:
+                assert g.target is not None
+                u, s = (yj - g.low) / (g.target - g.low), g.shape
+            else:
+                assert g.target is not None
+                u, s = (g.high - yj) / (g.high - g.target), g.shape_high
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inside = s * np.log(np.maximum(u, knee))
+            out[:, col] = np.where(u > knee, inside, s * (math.log(knee) + (u - knee) / knee))
+        return out
+
+    def describe(self, z: FloatArray) -> DesirabilityPoint:
+        z = np.atleast_2d(z)
+        y = self.responses(z)
+        d = self.desirabilities(y)
+        x = self.natural(z)[0]
+        return DesirabilityPoint(
+            factors={n: float(v) for n, v in zip(self.names, x, strict=True)},
+            responses={n: float(v) for n, v in zip(self.response_names, y[0], strict=True)},
+            desirability={n: float(v) for n, v in zip(self.goal_names, d[0], strict=True)},
+            overall=float(self.overall(d)[0]),
+        )
+
+
+def _distinct(
+    order: Sequence[int] | NDArray[np.intp], z: FloatArray, count: int, separation: float
+) -> list[int]:
+    chosen: list[int] = []
+    for i in order:
+        if all(np.max(np.abs(z[i] - z[j])) > separation for j in chosen):
+            chosen.append(int(i))
+            if len(chosen) >= count:
+                break
+    return chosen
+
+
+def _refine(
+    problem: _Problem, z0: FloatArray, free: NDArray[np.bool_], *, step: float = 1e-7
+) -> FloatArray:
+    """SLSQP on the epigraph form of max log D over the free coordinates of z."""
+    k = free.sum()
+    m = len(problem.goals)
+    if k == 0 or m == 0:
+        return z0
+    pieces = problem.pieces
+    owner = np.array([i for i, _ in pieces])
+    base = z0.copy()
+
+    def full(zf: FloatArray) -> FloatArray:
+        z = base.copy()
+        z[free] = zf
+        return z
+
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+
+    def values_and_jac(zf: FloatArray) -> tuple[FloatArray, FloatArray]:
+        key = zf.tobytes()
+        if key not in cache:
+            h = np.where(zf + step <= 1.0, step, -step)
+            batch = np.repeat(full(zf)[None, :], k + 1, axis=0)
+            idx = np.flatnonzero(free)
+            for col, j in enumerate(idx):
+                batch[col + 1, j] += h[col]
+            vals = problem.piece_values(problem.responses(batch))
+            jac = (vals[1:] - vals[0]).T / h
+            cache.clear()
+            cache[key] = (vals[0], jac)
+        return cache[key]
+
+    w = problem.weights / problem.weights.sum()
+
+    def objective(p: FloatArray) -> float:
+        return float(-(w @ p[k:]))
+
+    grad = np.concatenate([np.zeros(k), -w])
+
+    def cons(p: FloatArray) -> FloatArray:
+        vals, _ = values_and_jac(p[:k])
+        return vals - p[k:][owner]
+
+    def cons_jac(p: FloatArray) -> FloatArray:
+        _, jac = values_and_jac(p[:k])
+        tau = np.zeros((len(pieces), m))
+        tau[np.arange(len(pieces)), owner] = -1.0
+        return np.hstack([jac, tau])
+
+    z_start = z0[free]
+    vals, _ = values_and_jac(z_start)
+    tau0 = np.full(m, np.inf)
+    for col, i in enumerate(owner):
+        tau0[i] = min(tau0[i], vals[col])
+    tau0 = np.minimum(tau0, 0.0)
+    bounds = [(0.0, 1.0)] * int(k) + [(None, 0.0)] * m
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = optimize.minimize(
+            objective,
+            np.concatenate([z_start, tau0]),
+            jac=lambda p: grad,
+            bounds=bounds,
+            constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+            method="SLSQP",
+            options={"maxiter": 200, "ftol": 1e-12},
+        )
+    z = full(np.clip(result.x[:k], 0.0, 1.0))
+    return z
+
+
+def _check_inputs(
+    factors: FactorBounds,
+    responses: Mapping[str, ResponseFunction],
+    goals: Mapping[str, DesirabilityGoal],
+    steps: Mapping[str, float | None] | None,
+) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray]:
+    names, low, high = _check_factors(factors)
+    if not isinstance(responses, Mapping) or not responses:
+        raise InputError("responses must be a non-empty mapping of name to a callable")
+    for name, fn in responses.items():
+        if not callable(fn):
+            raise InputError(f"response {name!r} must be callable on an (n, k) array of factors")
+    if not isinstance(goals, Mapping) or not goals:
+        raise InputError("give at least one desirability goal (goals maps response -> goal)")
+    for name, goal in goals.items():
+        if name not in responses:
+            raise InputError(
+                f"goal for {name!r} names no response; responses are {', '.join(responses)}"
+            )
+        if not isinstance(goal, DesirabilityGoal):
+            raise InputError(f"goal for {name!r} must be a DesirabilityGoal")
+    step = np.full(len(names), np.nan)
+    for name, value in (steps or {}).items():
+        if name not in names:
+            raise InputError(f"step given for {name!r}, which is not a factor")
+        if value is None:
+            continue
+        j = names.index(name)
+        s = float(value)
+        if not np.isfinite(s) or s <= 0:
+            raise InputError(f"step of factor {name!r} must be > 0; got {value!r}")
+        count = (high[j] - low[j]) / s
+        if abs(count - round(count)) > 1e-6 * max(1.0, count):
+            raise InputError(
+                f"step {s:g} of factor {name!r} does not divide its range {low[j]:g}..{high[j]:g}; "
+                "choose a step that lands on the high bound"
+            )
+        step[j] = s
+    return names, low, high, step
+
+
+def evaluate_desirability(
+    point: Mapping[str, float],
+    responses: Mapping[str, ResponseFunction],
+    goals: Mapping[str, DesirabilityGoal],
+    factor_names: Sequence[str],
+) -> DesirabilityPoint:
+    """Responses, individual d's and D at one factor setting (natural units).
+
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> goal = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=4.0)}
+    >>> evaluate_desirability({"a": 1.0}, {"y": lambda x: 2 * x[:, 0]}, goal, ["a"]).overall
+    0.5
+    """
+    missing = [n for n in factor_names if n not in point]
+    if missing:
+        raise InputError(f"the point has no value for factor {missing[0]!r}")
+    x = np.array([[float(point[n]) for n in factor_names]])
+    problem = _Problem(
+        tuple(factor_names),
+        np.zeros(len(factor_names)),
+        np.ones(len(factor_names)),
+        responses,
+        goals,
+    )
+    return problem.describe(x)
+
+
+def optimize_desirability(
+    factors: FactorBounds,
+    responses: Mapping[str, ResponseFunction],
+    goals: Mapping[str, DesirabilityGoal],
+    *,
+    steps: Mapping[str, float | None] | None = None,
+    n_screen: int = 4096,
+    n_starts: int = 8,
+    n_alternatives: int = 5,
+    max_enumeration: int = 2_000_000,
+    rng: np.random.Generator | int | None = 0,
+) -> DesirabilityOptimum:
+    """Find the global maximum of the composite desirability D over the factor box.
+
+    Parameters
+    ----------
+    factors : mapping of str to (float, float)
+        Factor name -> (low, high) [factor units]: the search box.
+    responses : mapping of str to callable
+        Response name -> function of an ``(n, k)`` array of natural factor values (columns in
+        the order of ``factors``) returning ``n`` values, e.g. a fitted
+        :class:`~honed.doe.rsm.ResponseSurfaceFit` or a parsed equation.  Responses without a
+        goal are only reported.
+    goals : mapping of str to DesirabilityGoal
+        The desirability of each optimized response.
+    steps : mapping of str to float or None, optional
+        Discrete step per factor: only ``low, low + step, ..., high`` are allowed (the paper's
+        search).  Factors without a step are continuous.
+    n_screen : int
+        Sobol screening points (rounded up to a power of two).
+    n_starts : int
+        Distinct candidates refined locally.
+    n_alternatives : int
+        Distinct alternative optima returned besides the best.
+    max_enumeration : int
+        Largest lattice enumerated exactly when every factor has a step.
+    rng : numpy.random.Generator, int or None
+        Seed of the Sobol scrambling.
+
+    Returns
+    -------
+    DesirabilityOptimum
+
+    Raises
+    ------
+    InputError
+        Bad bounds, steps, goals or responses.
+    DegenerateError
+        No setting in the box gives every goal d > 0 (the goals are impossible together).
+
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> best = optimize_desirability(
+    ...     {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0] * (1 - x[:, 0])},
+    ...     {"y": DesirabilityGoal(goal="maximize", low=0.0, high=0.25)})
+    >>> round(best.factors["a"], 4), round(best.overall, 6)
+    (0.5, 1.0)
+    """
+    names, low, high, step = _check_inputs(factors, responses, goals, steps)
+    for label, value, minimum in (("n_screen", n_screen, 16), ("n_starts", n_starts, 1)):
+        if not isinstance(value, int) or value < minimum:
+            raise InputError(f"{label} must be an integer >= {minimum}; got {value!r}")
+    generator = as_rng(rng)
+    problem = _Problem(names, low, high, responses, dict(goals))
+    k = len(names)
+    discrete = np.isfinite(step)
+    counts = np.where(discrete, np.round((high - low) / np.where(discrete, step, 1.0)) + 1, 0)
+    messages: list[str] = []
+
+    # 1. Screening: Sobol points, the centre and (for k <= 10) the vertices.
+    sobol = stats.qmc.Sobol(k, scramble=True, seed=generator)
+    screen = sobol.random_base2(int(math.ceil(math.log2(n_screen))))
+    extra = [np.full((1, k), 0.5)]
+    if k <= 10:
+        extra.append(np.array(np.meshgrid(*[[0.0, 1.0]] * k, indexing="ij")).reshape(k, -1).T)
+    screen = np.vstack([screen, *extra])
+    if discrete.any():
+        screen = _snap(screen, discrete, counts)
+    y = problem.responses(screen)
+    d = problem.desirabilities(y)
+    D = problem.overall(d)
+    feasible_fraction = float(np.mean(D[: len(screen) - sum(len(e) for e in extra)] > 0))
+
+    if discrete.all() and float(np.prod(counts)) <= max_enumeration:
+        best_z, alternatives = _enumerate(problem, counts, n_alternatives)
+        method = "enumeration"
+    else:
+        surrogate = np.where(D > 0, np.log(np.where(D > 0, D, 1.0)), problem.surrogate(y))
+        order = np.argsort(-surrogate, kind="stable")
+        starts = _distinct(order, screen, n_starts, 0.1)
+        free = ~discrete
+        results = []
+        for i in starts:
+            z = screen[i].copy()
+            if free.any():
+                z = _refine(problem, z, free)
+            if discrete.any():
+                z = _lattice_climb(problem, z, discrete, counts)
+            results.append(z)
+        results.append(screen[order[0]])
+        zs = np.array(results)
+        Dz = problem.overall(problem.desirabilities(problem.responses(zs)))
+        ranked = np.argsort(-Dz, kind="stable")
+        keep = _distinct(ranked, zs, n_alternatives + 1, 0.02)
+        best_z = zs[keep[0]]
+        alternatives = [zs[i] for i in keep[1:] if Dz[i] > 0]
+        method = "continuous" if not discrete.any() else "lattice search"
+    best = problem.describe(best_z)
+    if not best.overall > 0:
+        y0 = problem.responses(best_z[None, :])
+        worst = int(np.argmin(problem.desirabilities(y0)[0]))
+        name = problem.goal_names[worst]
+        raise DegenerateError(
+            f"no setting of the factors gives every goal a desirability > 0 (response {name!r} "
+            f"reaches {y0[0, problem.goal_index[worst]]:.4g} at the closest setting found); "
+            "widen its low/high limits or the factor bounds"
+        )
+    if feasible_fraction < 1e-3:
+        messages.append(
+            f"the feasible region (D > 0) is {feasible_fraction:.2%} of the box; the optimum is "
+            "sensitive to the response models there"
+        )
+    for message in messages:
+        warn(message)
+    return DesirabilityOptimum(
+        factors=best.factors,
+        responses=best.responses,
+        desirability=best.desirability,
+        overall=best.overall,
+        alternatives=[problem.describe(z) for z in alternatives],
+        method=method,
+        feasible_fraction=feasible_fraction,
+        n_evaluations=problem.n_evaluations,
+        steps={n: (float(s) if np.isfinite(s) else None) for n, s in zip(names, step, strict=True)},
+        warnings=tuple(messages),
+    )
+
+
+def _snap(z: FloatArray, discrete: NDArray[np.bool_], counts: FloatArray) -> FloatArray:
+    out = np.array(z, dtype=float, copy=True)
+    levels = np.maximum(counts - 1, 1)
+    out[:, discrete] = np.round(out[:, discrete] * levels[discrete]) / levels[discrete]
+    return out
+
+
+def _enumerate(
+    problem: _Problem, counts: FloatArray, n_alternatives: int
+) -> tuple[FloatArray, list[FloatArray]]:
+    """Exhaustive search of the lattice in chunks; best and the best distinct others."""
+    sizes = counts.astype(int)
+    total = int(np.prod(sizes))
+    chunk = 200_000
+    best_values = np.empty(0)
+    best_points = np.empty((0, len(sizes)))
+    for start in range(0, total, chunk):
+        flat = np.arange(start, min(start + chunk, total))
+        idx = np.array(np.unravel_index(flat, sizes)).T
+        z = idx / np.maximum(sizes - 1, 1)
+        D = problem.overall(problem.desirabilities(problem.responses(z)))
+        top = np.argsort(-D, kind="stable")[: 50 * (n_alternatives + 1)]
+        best_values = np.concatenate([best_values, D[top]])
+        best_points = np.vstack([best_points, z[top]])
+    order = np.argsort(-best_values, kind="stable")
+    keep = _distinct(order, best_points, n_alternatives + 1, 0.1)
+    alternatives = [best_points[i] for i in keep[1:] if best_values[i] > 0]
+    return best_points[keep[0]], alternatives
+
+
+def _lattice_climb(
+    problem: _Problem, z: FloatArray, discrete: NDArray[np.bool_], counts: FloatArray
+) -> FloatArray:
+    """Best-improvement hill climb over ±1 lattice steps, re-optimizing continuous factors."""
+    levels = np.maximum(counts - 1, 1)
+    current = _snap(z[None, :], discrete, counts)[0]
+    free = ~discrete
+    if free.any():
+        current = _refine(problem, current, free)
+
+    def score(points: FloatArray) -> FloatArray:
+        y = problem.responses(points)
+        D = problem.overall(problem.desirabilities(y))
+        return np.where(D > 0, np.log(np.where(D > 0, D, 1.0)), problem.surrogate(y) - 1e3)
+
+    value = score(current[None, :])[0]
+    idx = np.flatnonzero(discrete)
+    for _ in range(200):
+        moves = []
+        for j in idx:
+            for sign in (-1.0, 1.0):
+                cand = current.copy()
+                cand[j] = np.clip(cand[j] + sign / levels[j], 0.0, 1.0)
+                moves.append(cand)
+        batch = np.array(moves)
+        values = score(batch)
+        i = int(np.argmax(values))
+        if values[i] <= value + 1e-12:
+            break
+        current, value = batch[i], values[i]
+        if free.any():
+            current = _refine(problem, current, free)
+            value = score(current[None, :])[0]
+    return current
+
+
+def sample_box(
+    factors: FactorBounds, count: int, *, rng: np.random.Generator | int | None = 0
+) -> FloatArray:
+    """Uniform random points in the box (natural units); a helper for tests and benchmarks."""
+    names, low, high = _check_factors(factors)
+    z = as_rng(rng).random((int(count), len(names)))
+    return np.asarray(low + z * (high - low), dtype=float)
+
+
+def grid_box(factors: FactorBounds, counts: int | Sequence[int]) -> FloatArray:
+    """A full grid over the box with ``counts`` levels per factor (natural units)."""
+    names, low, high = _check_factors(factors)
+    sizes = [int(counts)] * len(names) if isinstance(counts, int) else [int(c) for c in counts]
+    axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(low, high, sizes, strict=True)]
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(names), -1).T
