@@ -44,6 +44,27 @@ PROBE_ZSCORE_STD_ATOL = 0.2
 # "In kind" reproduction of Tables 2–4 (Sec. 9): the simulated errors must be within a factor of
 # ten of the paper's (a single experiment, with unknown artifact size and position).
 PROBE_TABLE_FACTOR = 10.0
+# probe-design (design, uncertainty)
+# Exact-by-construction data solved through the centred QR and the batched Monte Carlo normal
+# equations (κ of the centred G ~ 1e2): rounding of ~500 mm coordinates, far below 1e-9 mm.
+PROBE_EXACT_MM = 1e-9
+# Analytic Jacobian of the least-squares estimator against forward differences with step 1e-4:
+# the truncation error is relative O(step · curvature) ≈ 1e-4..1e-3 of each entry.
+PROBE_JACOBIAN_RTOL = 5e-3
+# Monte Carlo standard deviations (M = 40 000) against linear propagation: the relative standard
+# error of a sample standard deviation is 1/sqrt(2M) = 0.35 %; 2 % is above five of those and
+# leaves room for the (tiny) non-linearity of the well-conditioned case.
+PROBE_MC_VS_LINEAR_RTOL = 0.02
+# Coverage of 95 % intervals over N seeded simulated calibrations and six parameters: the
+# estimates of one calibration are correlated, so the pooled proportion is judged with the
+# per-parameter binomial s.e. sqrt(0.95·0.05/N) (1.1 % at N = 400); ±3.5 % is above three.
+PROBE_COVERAGE_ATOL = 0.035
+# Numerical α_min (Brent's method, xtol 1e-10 deg) against our closed forms.
+PROBE_ALPHA_MIN_DEG = 1e-7
+# Sec. 8's α_min formula evaluated as printed, checked against the values quoted in
+# /work/shared/reference/README.md (26° at θ_max = 10°, 5.5° at 30°): half a unit of the last
+# quoted digit.
+PROBE_ALPHA_FORMULA_DEG = 0.5
 
 # --- doe ------------------------------------------------------------------------------------
 

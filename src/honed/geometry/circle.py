@@ -156,8 +156,8 @@ def _algebraic(x: FloatArray, y: FloatArray, method: str) -> tuple[FloatArray, f
     # Pratt (1987) and Hyper (Al-Sharadqah & Chernov 2009): generalized eigenproblem
     # M a = η N a solved through the SVD of Z = [z, x, y, 1] (Chernov 2010, Sec. 7.5).
     design = np.column_stack([z, x, y, np.ones_like(x)])
-    _, s, vt = np.linalg.svd(design, full_matrices=False)
-    if s[3] <= 1e-12 * s[0]:
+    _, s, vt = np.linalg.svd(design, full_matrices=True)
+    if s.size < 4 or s[3] <= 1e-12 * s[0]:
         # The points satisfy a circle equation exactly: the null vector is the answer.
         return _from_coefficients(vt[3])
     if method == "pratt":

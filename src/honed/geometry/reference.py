@@ -8,9 +8,11 @@ stationary point of the sum of squares, and for residuals small against the feat
 is the least-squares solution.  The sets are rotated arbitrarily and placed ≥ 1000 mm from the
 origin, where careless algorithms lose digits.
 
-Run the known-answer suite and print its table of worst deviations with::
+Run the known-answer suite and print its table of worst deviations, or the short-arc bias
+study of the circle fits, with::
 
-    python -m honed.geometry.reference [N_SETS] [SEED]
+    python -m honed.geometry.reference known-answer [--sets 1000] [--seed 0]
+    python -m honed.geometry.reference arc-bias [--trials 20000] [--seed 0]
 
 References
 ----------
@@ -23,6 +25,7 @@ References
 
 from __future__ import annotations
 
+import argparse
 import sys
 from dataclasses import dataclass
 from typing import Any
@@ -33,15 +36,17 @@ from numpy.typing import NDArray
 from honed._results import Result
 from honed._validation import as_rng, check_choice, check_positive
 from honed.errors import InputError
-from honed.geometry.circle import fit_circle
+from honed.geometry.circle import CIRCLE_METHODS, fit_circle
 from honed.geometry.line import fit_line
 from honed.geometry.plane import fit_plane
 from honed.geometry.sphere import fit_sphere
 
 __all__ = [
     "REFERENCE_FEATURES",
+    "ArcBiasRow",
     "KnownAnswerRow",
     "ReferenceSet",
+    "format_arc_bias_table",
     "format_known_answer_table",
     "make_reference_circle",
     "make_reference_line",
@@ -49,6 +54,7 @@ __all__ = [
     "make_reference_sphere",
     "measure_deviation",
     "run_known_answer_suite",
+    "simulate_arc_bias",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -558,13 +564,141 @@ def format_known_answer_table(rows: list[KnownAnswerRow]) -> str:
     return "\n".join(lines)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ArcBiasRow(Result):
+    """Monte Carlo bias of one circle-fit method on a noisy arc."""
+
+    method: str
+    mean_radius_mm: float
+    mean_bias_mm: float
+    bias_stderr_mm: float
+    std_radius_mm: float
+    n_trials: int
+
+
+def simulate_arc_bias(
+    *,
+    methods: tuple[str, ...] = ("kasa", "pratt", "taubin", "hyper", "geometric"),
+    radius: float = 50.0,
+    arc_deg: float = 60.0,
+    sigma: float = 0.5,
+    n_points: int = 30,
+    n_trials: int = 2000,
+    distance: float = 1000.0,
+    rng: np.random.Generator | int | None = 0,
+) -> list[ArcBiasRow]:
+    """Mean radius error of each circle fit over seeded noisy arcs (Monte Carlo).
+
+    Each trial places ``n_points`` equally spaced points on an arc of ``arc_deg`` of a circle
+    of ``radius`` centred ``distance`` from the origin, adds independent Gaussian noise of
+    standard deviation ``sigma`` to both coordinates, and fits every method to the same points.
+
+    Parameters
+    ----------
+    methods : tuple of str, keyword-only
+        Methods of :func:`honed.geometry.fit_circle`.
+    radius, sigma, distance : float, keyword-only
+        True radius, noise standard deviation per coordinate, centre's distance from the
+        origin [mm].
+    arc_deg : float, keyword-only
+        Arc span [deg].
+    n_points, n_trials : int, keyword-only
+        Points per arc and Monte Carlo trials.
+    rng : numpy.random.Generator or int or None, keyword-only
+        Randomness (default seed 0: the numbers in docs/geometry.md).
+
+    Returns
+    -------
+    list of ArcBiasRow
+        Per method: mean radius, mean bias ``r̂ − r`` with its Monte Carlo standard error
+        ``std / sqrt(n_trials)``, and the standard deviation of ``r̂``.
+
+    Examples
+    --------
+    >>> rows = simulate_arc_bias(methods=("kasa", "geometric"), n_trials=50, rng=1)
+    >>> [row.method for row in rows], rows[0].mean_bias_mm < rows[1].mean_bias_mm
+    (['kasa', 'geometric'], True)
+    """
+    for method in methods:
+        check_choice(method, CIRCLE_METHODS, name="method")
+    generator = as_rng(rng)
+    theta = (
+        np.radians(np.linspace(0.0, arc_deg, int(n_points))) + np.pi / 2 - np.radians(arc_deg) / 2
+    )
+    center = np.array([distance, 0.0])
+    exact = center + radius * np.column_stack([np.cos(theta), np.sin(theta)])
+    radii = np.empty((int(n_trials), len(methods)))
+    for trial in range(int(n_trials)):
+        points = exact + generator.normal(0.0, sigma, size=exact.shape)
+        for k, method in enumerate(methods):
+            radii[trial, k] = fit_circle(points, method=method).radius
+    rows = []
+    for k, method in enumerate(methods):
+        std = float(radii[:, k].std(ddof=1))
+        rows.append(
+            ArcBiasRow(
+                method=method,
+                mean_radius_mm=float(radii[:, k].mean()),
+                mean_bias_mm=float(radii[:, k].mean() - radius),
+                bias_stderr_mm=std / float(np.sqrt(n_trials)),
+                std_radius_mm=std,
+                n_trials=int(n_trials),
+            )
+        )
+    return rows
+
+
+def format_arc_bias_table(rows: list[ArcBiasRow]) -> str:
+    """The Monte Carlo rows as a Markdown table."""
+    lines = [
+        "| method | mean radius [mm] | mean bias [mm] | ± MC s.e. [mm] | std of r̂ [mm] |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row.method} | {row.mean_radius_mm:.4f} | {row.mean_bias_mm:+.4f} | "
+            f"{row.bias_stderr_mm:.4f} | {row.std_radius_mm:.4f} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``python -m honed.geometry.reference [N_SETS] [SEED]``: print the known-answer table."""
-    args = sys.argv[1:] if argv is None else argv
-    n_sets = int(args[0]) if args else 100
-    seed = int(args[1]) if len(args) > 1 else 0
-    rows = run_known_answer_suite(n_sets=n_sets, rng=seed)
-    sys.stdout.write(format_known_answer_table(rows) + "\n")
+    """Command line: ``python -m honed.geometry.reference [known-answer|arc-bias] ...``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m honed.geometry.reference",
+        description="Known-answer suite and short-arc bias study of honed.geometry.",
+    )
+    sub = parser.add_subparsers(dest="study")
+    known = sub.add_parser("known-answer", help="worst deviations over null-space sets")
+    known.add_argument("--sets", type=int, default=1000, help="sets per feature (1000)")
+    known.add_argument("--seed", type=int, default=0)
+    arc = sub.add_parser("arc-bias", help="Monte Carlo radius bias of the circle fits")
+    arc.add_argument("--trials", type=int, default=20000, help="Monte Carlo trials (20000)")
+    arc.add_argument("--arc-deg", type=float, default=60.0)
+    arc.add_argument("--radius", type=float, default=50.0)
+    arc.add_argument("--sigma", type=float, default=0.5)
+    arc.add_argument("--points", type=int, default=30)
+    arc.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.study == "arc-bias":
+        rows = simulate_arc_bias(
+            radius=args.radius,
+            arc_deg=args.arc_deg,
+            sigma=args.sigma,
+            n_points=args.points,
+            n_trials=args.trials,
+            rng=args.seed,
+        )
+        header = (
+            f"{args.arc_deg:g}° arc, r = {args.radius:g} mm, σ = {args.sigma:g} mm, "
+            f"{args.points} points, {args.trials} trials, seed {args.seed}"
+        )
+        sys.stdout.write(header + "\n\n" + format_arc_bias_table(rows) + "\n")
+    else:
+        sets = getattr(args, "sets", 1000)
+        seed = getattr(args, "seed", 0)
+        table = format_known_answer_table(run_known_answer_suite(n_sets=sets, rng=seed))
+        sys.stdout.write(f"{sets} sets per feature, seed {seed}\n\n" + table + "\n")
     return 0
 
 
