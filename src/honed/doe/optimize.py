@@ -46,8 +46,12 @@ from honed.errors import DegenerateError, InputError
 __all__ = [
     "DesirabilityOptimum",
     "DesirabilityPoint",
+    "DesirabilityProfile",
+    "DesirabilitySlice",
     "evaluate_desirability",
     "optimize_desirability",
+    "profile_desirability",
+    "slice_desirability",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -591,3 +595,128 @@ def grid_box(factors: FactorBounds, counts: int | Sequence[int]) -> FloatArray:
     sizes = [int(counts)] * len(names) if isinstance(counts, int) else [int(c) for c in counts]
     axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(low, high, sizes, strict=True)]
     return np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(names), -1).T
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DesirabilityProfile(Result):
+    """Each factor swept through a point with the others held (desirability profile).
+
+    ``values[name]`` are the swept levels [factor units]; ``overall[name]`` D along the sweep;
+    ``individual[name][goal]`` each d; ``responses[name][response]`` the predictions.
+    """
+
+    point: dict[str, float]
+    values: dict[str, FloatArray]
+    overall: dict[str, FloatArray]
+    individual: dict[str, dict[str, FloatArray]]
+    responses: dict[str, dict[str, FloatArray]]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DesirabilitySlice(Result):
+    """Responses and D on a grid over two factors, the others held at ``point``.
+
+    ``feasible`` marks grid nodes with D > 0 (every goal acceptable).
+    """
+
+    pair: tuple[str, str]
+    point: dict[str, float]
+    x: FloatArray
+    y: FloatArray
+    responses: dict[str, FloatArray]
+    overall: FloatArray
+    feasible: NDArray[np.bool_]
+    goals: dict[str, DesirabilityGoal]
+
+
+def profile_desirability(
+    point: Mapping[str, float],
+    factors: FactorBounds,
+    responses: Mapping[str, ResponseFunction],
+    goals: Mapping[str, DesirabilityGoal],
+    *,
+    count: int = 101,
+) -> DesirabilityProfile:
+    """Sweep each factor across its bounds through ``point`` (the others held).
+
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> p = profile_desirability({"a": 0.5}, {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0]},
+    ...                          {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)},
+    ...                          count=3)
+    >>> p.overall["a"]
+    array([0. , 0.5, 1. ])
+    """
+    names, low, high, _ = _check_inputs(factors, responses, goals, None)
+    problem = _Problem(names, low, high, responses, dict(goals))
+    base = np.array([float(point[n]) for n in names])
+    values, overall, individual, predicted = {}, {}, {}, {}
+    for j, name in enumerate(names):
+        levels = np.linspace(low[j], high[j], int(count))
+        x = np.repeat(base[None, :], levels.size, axis=0)
+        x[:, j] = levels
+        z = (x - low) / (high - low)
+        y = problem.responses(z)
+        d = problem.desirabilities(y)
+        values[name] = levels
+        overall[name] = problem.overall(d)
+        individual[name] = {g: d[:, i] for i, g in enumerate(problem.goal_names)}
+        predicted[name] = {r: y[:, i] for i, r in enumerate(problem.response_names)}
+    return DesirabilityProfile(
+        point={n: float(v) for n, v in zip(names, base, strict=True)},
+        values=values,
+        overall=overall,
+        individual=individual,
+        responses=predicted,
+    )
+
+
+def slice_desirability(
+    point: Mapping[str, float],
+    factors: FactorBounds,
+    responses: Mapping[str, ResponseFunction],
+    goals: Mapping[str, DesirabilityGoal],
+    pair: tuple[str, str],
+    *,
+    count: int = 61,
+) -> DesirabilitySlice:
+    """Responses and D over a grid of two factors through ``point`` (for contour overlays).
+
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> s = slice_desirability({"a": 0.5, "b": 0.5}, {"a": (0, 1), "b": (0, 1)},
+    ...                        {"y": lambda x: x[:, 0] + x[:, 1]},
+    ...                        {"y": DesirabilityGoal(goal="maximize", low=1.0, high=2.0)},
+    ...                        ("a", "b"), count=3)
+    >>> s.feasible.astype(int).tolist()
+    [[0, 0, 0], [0, 0, 1], [0, 1, 1]]
+    """
+    names, low, high, _ = _check_inputs(factors, responses, goals, None)
+    for name in pair:
+        if name not in names:
+            raise InputError(f"slice factor {name!r} is not a factor; use {', '.join(names)}")
+    if pair[0] == pair[1]:
+        raise InputError("a slice needs two different factors")
+    problem = _Problem(names, low, high, responses, dict(goals))
+    i, j = names.index(pair[0]), names.index(pair[1])
+    gx = np.linspace(low[i], high[i], int(count))
+    gy = np.linspace(low[j], high[j], int(count))
+    X, Y = np.meshgrid(gx, gy, indexing="xy")
+    base = np.array([float(point[n]) for n in names])
+    pts = np.repeat(base[None, :], X.size, axis=0)
+    pts[:, i] = X.ravel()
+    pts[:, j] = Y.ravel()
+    y = problem.responses((pts - low) / (high - low))
+    D = problem.overall(problem.desirabilities(y)).reshape(X.shape)
+    return DesirabilitySlice(
+        pair=(pair[0], pair[1]),
+        point={n: float(v) for n, v in zip(names, base, strict=True)},
+        x=gx,
+        y=gy,
+        responses={r: y[:, k].reshape(X.shape) for k, r in enumerate(problem.response_names)},
+        overall=D,
+        feasible=D > 0,
+        goals=dict(goals),
+    )
