@@ -28,7 +28,7 @@ from honed.io.probe import (
 from honed.probe.calibrate import calibrate_probe
 from honed.probe.localize import localize_artifact
 from honed.probe.performance import evaluate_angle_block, simulate_angle_block
-from honed.probe.simulate import PROBE_NOISE, Experiment, simulate_experiment
+from honed.probe.simulate import PROBE_NOISE, Experiment, simulate_experiment, simulate_tables
 from honed.probe.validate import validate_calibration
 from honed.report import Section, Text
 
@@ -250,17 +250,28 @@ def simulate(
     ] = "plt-b",
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 0,
     method: Annotated[str, typer.Option("--method", help="linear or unit.")] = "linear",
+    runs: Annotated[
+        int,
+        typer.Option("--runs", help="Also summarize Tables 2-4 over this many seeds (medians)."),
+    ] = 1,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
     """Simulate the paper's nine-step validation and write its data files."""
+    if runs < 1:
+        raise InputError(f"--runs must be a positive integer; got {runs}")
     exp = _quiet(lambda: simulate_experiment(probe=probe, seed=seed, method=method))
     files = _write_experiment(out, exp)
     result = exp.to_dict()
     result["files"] = [str(p) for p in files]
+    text = _experiment_text(exp, files)
+    if runs > 1:
+        tables = _quiet(lambda: simulate_tables(probe=probe, runs=runs, seed=seed, method=method))
+        result["tables"] = tables.to_dict()
+        text += "\n" + tables.summary()
     emit(
         result,
-        text=_experiment_text(exp, files),
+        text=text,
         json_output=json_output,
         report=report,
         report_title="honed probe simulate",

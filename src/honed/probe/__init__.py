@@ -36,10 +36,12 @@ from honed.probe.simulate import (
     TABLE1,
     Experiment,
     Polyhedron,
+    TableSummary,
     make_polyhedron,
     rotation_matrix,
     simulate_experiment,
     simulate_measurements,
+    simulate_tables,
     simulate_touch_points,
 )
 from honed.probe.validate import (
@@ -62,6 +64,7 @@ __all__ = [
     "PlaneComparison",
     "Polyhedron",
     "ProbeCalibration",
+    "TableSummary",
     "TouchPoints",
     "Validation",
     "calibrate_probe",
@@ -81,6 +84,7 @@ __all__ = [
     "simulate_angle_block",
     "simulate_experiment",
     "simulate_measurements",
+    "simulate_tables",
     "simulate_touch_points",
     "validate_calibration",
 ]

@@ -41,10 +41,12 @@ __all__ = [
     "TABLE1",
     "Experiment",
     "Polyhedron",
+    "TableSummary",
     "make_polyhedron",
     "rotation_matrix",
     "simulate_experiment",
     "simulate_measurements",
+    "simulate_tables",
     "simulate_touch_points",
 ]
 
@@ -489,4 +491,114 @@ def simulate_experiment(
         measurements_validation=meas_val,
         calibration=cal,
         validation=val,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TableSummary(Result):
+    """Tables 2–4 summarized over repeated simulated experiments (see :func:`simulate_tables`).
+
+    Attributes
+    ----------
+    probe : str
+    runs : int
+        Number of simulated experiments (seeds ``seed``, ``seed + 1``, ...).
+    facet : ndarray of int, shape (m,)
+    eps_n_rad, eps_d, eps_r : ndarray, shape (m,)
+        Medians over the runs of ε_n [rad], |ε_d| [mm] and ε_r [mm] (orthogonal fit).
+    eps_n_rad_lambda, eps_d_lambda, eps_r_lambda : ndarray, shape (m,)
+        The same for the paper's λ fit.
+    eps_r_touch : ndarray, shape (m,)
+        Median range of the touch-probe residuals at the validation position [mm].
+    """
+
+    probe: str
+    runs: int
+    seed: int
+    facet: NDArray[np.int64]
+    eps_n_rad: NDArray[np.float64]
+    eps_d: NDArray[np.float64]
+    eps_r: NDArray[np.float64]
+    eps_n_rad_lambda: NDArray[np.float64]
+    eps_d_lambda: NDArray[np.float64]
+    eps_r_lambda: NDArray[np.float64]
+    eps_r_touch: NDArray[np.float64]
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {"units": {"eps_n_rad": "rad", "eps_d": "mm", "eps_r": "mm"}}
+
+    def summary(self) -> str:
+        """Plain-text table of the medians."""
+        lines = [
+            f"medians over {self.runs} simulated experiments, probe {self.probe} (seeds "
+            f"{self.seed}..{self.seed + self.runs - 1})",
+            "  facet  ε_n [1e-3 rad]  |ε_d| [mm]  ε_r [mm]  (orthogonal; λ method in brackets)",
+        ]
+        for j, f in enumerate(self.facet):
+            lines.append(
+                f"  {int(f):5d} {self.eps_n_rad[j] * 1e3:8.3f} ({self.eps_n_rad_lambda[j] * 1e3:.3f})"
+                f" {self.eps_d[j]:8.4f} ({self.eps_d_lambda[j]:.4f})"
+                f" {self.eps_r[j]:8.4f} ({self.eps_r_lambda[j]:.4f})"
+            )
+        lines.append("  touch probe ε_r [mm]: " + ", ".join(f"{v:.4f}" for v in self.eps_r_touch))
+        return "\n".join(lines)
+
+
+def simulate_tables(
+    *, probe: str = "plt-b", runs: int = 50, seed: int = 0, **options: Any
+) -> TableSummary:
+    """Run :func:`simulate_experiment` ``runs`` times and take medians of Tables 2–4.
+
+    Parameters
+    ----------
+    probe : {"plt-a", "plt-b", "touch"}
+    runs : int
+        Number of experiments, seeds ``seed .. seed + runs − 1``.
+    seed : int
+        First seed.
+    **options
+        Passed to :func:`simulate_experiment`.
+
+    Examples
+    --------
+    >>> s = simulate_tables(probe="plt-b", runs=3)
+    >>> s.eps_n_rad.shape
+    (3,)
+    """
+    n_runs = int(runs)
+    if n_runs < 1:
+        raise InputError(f"runs must be a positive integer; got {runs!r}")
+    rows: list[list[NDArray[np.float64]]] = [[] for _ in range(7)]
+    facet: NDArray[np.int64] | None = None
+    for k in range(n_runs):
+        exp = simulate_experiment(probe=probe, seed=int(seed) + k, **options)
+        v = exp.validation
+        lam = v.lambda_method if v.lambda_method is not None else v.orthogonal
+        facet = v.facet
+        for i, values in enumerate(
+            (
+                v.orthogonal.eps_n_rad,
+                np.abs(v.orthogonal.eps_d),
+                v.orthogonal.eps_r,
+                lam.eps_n_rad,
+                np.abs(lam.eps_d),
+                lam.eps_r,
+                np.array([f.residual_range for f in exp.localization_validation.facets]),
+            )
+        ):
+            rows[i].append(values)
+    med = [np.median(np.array(r), axis=0) for r in rows]
+    assert facet is not None
+    return TableSummary(
+        probe=probe,
+        runs=n_runs,
+        seed=int(seed),
+        facet=facet,
+        eps_n_rad=med[0],
+        eps_d=med[1],
+        eps_r=med[2],
+        eps_n_rad_lambda=med[3],
+        eps_d_lambda=med[4],
+        eps_r_lambda=med[5],
+        eps_r_touch=med[6],
     )
