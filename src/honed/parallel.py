@@ -460,15 +460,38 @@ def _run_items(
     return out
 
 
+def _run_batched(
+    job: tuple[Callable[[list[Any]], Sequence[Any]], list[tuple[int, Any]]],
+) -> list[tuple[int, bool, Any]]:
+    func, batch = job
+    try:
+        values = list(func([item for _, item in batch]))
+        if len(values) != len(batch):
+            raise HonedError(
+                f"a batched function returned {len(values)} results for {len(batch)} items; "
+                f"it must return one result (or exception) per item"
+            )
+    except Exception as exc:  # the whole batch failed: every item carries the error
+        values = [exc] * len(batch)
+    out: list[tuple[int, bool, Any]] = []
+    for (index, _), value in zip(batch, values, strict=True):
+        if isinstance(value, BaseException):
+            out.append((index, False, (value, _describe(value), type(value).__name__)))
+        else:
+            out.append((index, True, value))
+    return out
+
+
 def iter_items(
-    func: Callable[[T], R],
+    func: Callable[[Any], Any],
     items: Iterable[T],
     *,
     scheduler: str | Executor | Any | None = None,
     on_error: str = "raise",
     batch_size: int | None = None,
+    batched: bool = False,
     progress: Callable[[int], None] | None = None,
-) -> Iterator[tuple[int, R | ItemFailure]]:
+) -> Iterator[tuple[int, Any]]:
     """Yield ``(index, func(item))`` as items finish, so callers can stream results.
 
     Parameters
@@ -485,7 +508,11 @@ def iter_items(
         and the batch goes on.
     batch_size : int, optional
         Items per task; by default about eight tasks per worker thread on Dask (at most 1000
-        items each) and 1 in process.
+        items each) and 1 in process (64 with ``batched``).
+    batched : bool
+        ``func`` takes a list of items and returns a list of the same length whose entries are
+        results or exception instances (a vectorized fit of many profiles, say); an entry that
+        is an exception is that item's failure.  The result type does not change.
     progress : callable ``(n_done) -> None``, optional
         Called with the number of items finished each time a task completes.
 
@@ -505,13 +532,14 @@ def iter_items(
         return
     with open_scheduler(scheduler) as executor:
         if batch_size is None:
-            size = 1
+            size = 64 if batched else 1
             if executor.is_dask:
                 size = min(1000, math.ceil(len(listed) / (8 * executor.slots)))
         else:
             size = _check_count(batch_size, name="batch_size", minimum=1)
         jobs = [(func, listed[i : i + size]) for i in range(0, len(listed), size)]
-        for _, done in executor.imap_unordered(_run_items, jobs):
+        runner = _run_batched if batched else _run_items
+        for _, done in executor.imap_unordered(runner, jobs):
             if progress is not None:
                 progress(len(done))
             for index, ok, value in done:
@@ -525,14 +553,15 @@ def iter_items(
 
 
 def map_items(
-    func: Callable[[T], R],
+    func: Callable[[Any], Any],
     items: Iterable[T],
     *,
     scheduler: str | Executor | Any | None = None,
     on_error: str = "raise",
     batch_size: int | None = None,
+    batched: bool = False,
     progress: Callable[[int], None] | None = None,
-) -> list[R | ItemFailure]:
+) -> list[Any]:
     """Apply ``func`` to every item; results in item order (see :func:`iter_items`).
 
     Examples
@@ -550,6 +579,7 @@ def map_items(
         scheduler=scheduler,
         on_error=on_error,
         batch_size=batch_size,
+        batched=batched,
         progress=progress,
     ):
         out[index] = value

@@ -239,7 +239,9 @@ def test_killed_worker_error_is_explained(monkeypatch: pytest.MonkeyPatch) -> No
 
     monkeypatch.setattr(distributed, "as_completed", completed)
     executor = Executor(_Client(), description="fake")
-    with pytest.raises(HonedError, match="Dask workers died 4 times running one task; check the workers"):
+    with pytest.raises(
+        HonedError, match="Dask workers died 4 times running one task; check the workers"
+    ):
         list(executor.imap_unordered(abs, [1]))
 
 

@@ -150,3 +150,59 @@ def test_streamed_items_arrive_once_each(address: str, tmp_path: Path) -> None:
     paths = _write_profiles(tmp_path, 9)
     seen = sorted(index for index, _ in iter_items(_mean_height, paths, scheduler=address))
     assert seen == list(range(9))
+
+
+# ------------------------------------------------------------------ workloads on the cluster
+
+
+def test_edge_radius_file_batch_on_the_cluster_equals_in_process(
+    address: str, tmp_path: Path
+) -> None:
+    from honed.cli._batch import edge_radius_batch
+    from tests.unit.test_cli_batch import write_profiles
+
+    paths = write_profiles(tmp_path / "scans", [12.0, 24.0, 36.0, 48.0, 60.0])
+    paths[3].write_text("x,z\n0,1\n1,2\n2,broken\n")
+    here = edge_radius_batch([tmp_path / "scans"], out=tmp_path / "here.jsonl")
+    there = edge_radius_batch([tmp_path / "scans"], out=tmp_path / "there.jsonl", scheduler=address)
+    assert there.records == here.records  # every float equal
+    assert [str(f.item) for f in there.failures] == [str(paths[3])]
+    assert "edge_03.csv" in there.failures[0].error
+
+
+def test_probe_monte_carlo_on_the_cluster_equals_run_monte_carlo(address: str) -> None:
+    from honed.probe.simulate import simulate_experiment
+    from honed.probe.uncertainty import plan_monte_carlo, run_monte_carlo
+    from honed.workloads import run_probe_monte_carlo
+
+    experiment = simulate_experiment(seed=0)
+    plan = plan_monte_carlo(
+        experiment.measurements_calibration,
+        experiment.localization_calibration.artifact,
+        sigma_gamma=2e-3,
+        sigma_quill=1e-3,
+    )
+    reference = run_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000)
+    here = run_probe_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000)
+    there = run_probe_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000, scheduler=address)
+    assert here.samples.tobytes() == reference.samples.tobytes()
+    assert there.samples.tobytes() == reference.samples.tobytes()
+    assert there.to_dict() == reference.to_dict()
+
+
+def test_desirability_robustness_on_the_cluster_equals_in_process(address: str) -> None:
+    from honed.doe.desirability import DesirabilityGoal
+    from honed.doe.robustness import evaluate_robustness, response_from_equation
+
+    goal = DesirabilityGoal(goal="maximize", low=5.0, high=20.0)
+    response = response_from_equation(
+        {(0, 0): 14.39, (1, 0): -0.2039, (0, 1): -30.92, (1, 1): 0.5473},
+        goal,
+        name="T",
+        factor_names=["v", "f"],
+    )
+    kwargs = {"setting_sd": {"v": 0.5, "f": 0.005}, "trials": 50_000, "seed": 8}
+    here = evaluate_robustness([response], {"v": 10.0, "f": 0.04}, **kwargs)
+    there = evaluate_robustness([response], {"v": 10.0, "f": 0.04}, scheduler=address, **kwargs)
+    assert here.overall_samples.tobytes() == there.overall_samples.tobytes()
+    assert here.to_dict() == there.to_dict()

@@ -1,0 +1,238 @@
+"""File batches for the command line: expand folders and globs, stream results, resume.
+
+``honed edge radius`` over thousands of profiles is the main user: :func:`expand_inputs`
+turns the arguments (files, folders, glob patterns) into a file list, :func:`run_file_batch`
+runs a batched per-file function on :mod:`honed.parallel` (in process or on Dask) and writes
+every record to a JSON Lines or CSV stream (:mod:`honed.io.stream`) as soon as it is computed,
+so a crash or Ctrl-C keeps everything already finished and a rerun of the same command skips
+the files that already have a result.  A file that fails (unreadable, corrupt, no edge) is
+recorded with its name and message; the rest of the batch completes.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from honed.errors import InputError
+from honed.parallel import ItemFailure, iter_items
+from honed.workloads import EDGE_RADIUS_FIELDS, edge_radius_records
+
+__all__ = [
+    "EDGE_RADIUS_FIELDS",
+    "BatchSummary",
+    "edge_radius_batch",
+    "edge_radius_records",
+    "expand_inputs",
+    "run_file_batch",
+]
+
+#: Profile file suffixes picked from a folder.
+PROFILE_SUFFIXES = (".csv", ".x3p")
+_GLOB_CHARS = set("*?[")
+#: Files per task and per vectorized fit (see run_file_batch).
+FILES_PER_TASK = 64
+
+
+def expand_inputs(
+    inputs: Iterable[str | os.PathLike[str]],
+    *,
+    suffixes: Sequence[str] = PROFILE_SUFFIXES,
+    what: str = "profile",
+) -> list[Path]:
+    """Files named by ``inputs``: files as given, folders' files with ``suffixes``, globs.
+
+    Parameters
+    ----------
+    inputs : iterable of path-like
+        Files, folders (their files ending in ``suffixes``, sorted, not recursive) and glob
+        patterns (``scans/**/*.csv``; quote them so the shell leaves them alone).
+    suffixes : sequence of str
+        Suffixes taken from a folder (lower case).
+    what : str
+        What the files hold, for messages.
+
+    Returns
+    -------
+    list of Path
+        In argument order, each file once.
+
+    Raises
+    ------
+    InputError
+        No inputs, a folder without such files, a pattern matching nothing.  A named file that
+        does not exist is kept (its failure is recorded with its name in the batch).
+    """
+    out: list[Path] = []
+    seen: set[str] = set()
+
+    def add(path: Path) -> None:
+        key = os.path.normpath(str(path))
+        if key not in seen:
+            seen.add(key)
+            out.append(path)
+
+    listed = [str(i) for i in inputs]
+    if not listed:
+        raise InputError(f"give at least one {what} file, folder or glob pattern")
+    for text in listed:
+        path = Path(text)
+        if path.is_dir():
+            files = sorted(
+                p for p in path.iterdir() if p.is_file() and p.suffix.lower() in suffixes
+            )
+            if not files:
+                raise InputError(
+                    f"folder {path} has no {what} files ({', '.join(suffixes)}); check the "
+                    f"folder or give the files"
+                )
+            for p in files:
+                add(p)
+        elif _GLOB_CHARS & set(text) and not path.exists():
+            matches = sorted(glob.glob(text, recursive=True))
+            files = [Path(m) for m in matches if Path(m).is_file()]
+            if not files:
+                raise InputError(f"pattern {text!r} matches no {what} file; check the pattern")
+            for p in files:
+                add(p)
+        else:
+            add(path)
+    return out
+
+
+@dataclass
+class BatchSummary:
+    """What a batch did: counts, the failures and the records computed in this run."""
+
+    total: int
+    skipped: int
+    computed: int
+    failures: list[ItemFailure] = field(default_factory=list)
+    records: list[dict[str, Any]] = field(default_factory=list)
+    out: Path | None = None
+
+    def text(self) -> str:
+        """One-paragraph summary for the terminal."""
+        parts = [f"{self.computed} of {self.total} file(s) measured"]
+        if self.skipped:
+            parts.append(f"{self.skipped} already in {self.out} (skipped)")
+        if self.failures:
+            parts.append(f"{len(self.failures)} failed")
+        lines = ["; ".join(parts)]
+        lines.extend(f"failed: {f.item}: {f.error}" for f in self.failures)
+        if self.out is not None:
+            lines.append(f"results in {self.out}")
+        return "\n".join(lines)
+
+
+def run_file_batch(
+    func: Callable[[list[Path]], list[Any]],
+    files: Sequence[Path],
+    *,
+    out: Path | None = None,
+    columns: Sequence[str] = EDGE_RADIUS_FIELDS,
+    scheduler: Any = None,
+    batch_size: int = FILES_PER_TASK,
+    progress: Callable[[int], None] | None = None,
+    resume: bool = True,
+) -> BatchSummary:
+    """Run the batched per-file ``func`` over ``files``, streaming records to ``out``.
+
+    Parameters
+    ----------
+    func : callable ``(list of Path) -> list of record or exception``
+        Such as ``functools.partial(edge_radius_records, units="um")``; picklable for Dask.
+    files : sequence of Path
+    out : Path, optional
+        ``.jsonl`` or ``.csv`` result stream; with ``resume`` the files already recorded
+        there successfully are skipped.
+    columns : sequence of str
+        CSV columns after ``file`` (``error`` is added).
+    scheduler : str or None
+        ``None`` in process, ``local[:N]`` or ``tcp://HOST:PORT`` on Dask.
+    batch_size : int
+        Files per task and per vectorized fit, the same in process and on Dask: the batched
+        fit's last digits may depend on which profiles are fitted together, so a fixed grid
+        keeps the results identical whatever the scheduler.
+    progress : callable, optional
+        Advance callback (files finished).
+    resume : bool
+        Keep and extend an existing ``out``.
+
+    Returns
+    -------
+    BatchSummary
+        ``records`` in file order (only those computed in this run).
+    """
+    stream = None
+    if out is not None:
+        from honed.io.stream import open_result_stream
+
+        stream = open_result_stream(out, key="file", columns=list(columns), resume=resume)
+    try:
+        done = stream.done if stream is not None else set()
+        todo = [f for f in files if str(f) not in done]
+        summary = BatchSummary(
+            total=len(files), skipped=len(files) - len(todo), computed=0, out=out
+        )
+        found: dict[int, dict[str, Any]] = {}
+        if progress is not None and summary.skipped:
+            progress(summary.skipped)
+        for index, value in iter_items(
+            func,
+            todo,
+            scheduler=scheduler,
+            on_error="record",
+            batch_size=batch_size,
+            batched=True,
+            progress=progress,
+        ):
+            if isinstance(value, ItemFailure):
+                record: dict[str, Any] = {"file": str(value.item), "error": value.error}
+                summary.failures.append(value)
+            else:
+                record = value
+                summary.computed += 1
+                found[index] = record
+            if stream is not None:
+                stream.write(record)
+        summary.records = [found[i] for i in sorted(found)]
+        position = {str(f): i for i, f in enumerate(todo)}
+        summary.failures.sort(key=lambda f: position.get(str(f.item), 0))
+    except KeyboardInterrupt:
+        if stream is not None:
+            stream.close()
+            sys.stderr.write(f"interrupted: results so far are in {out}; rerun to resume\n")
+        raise
+    finally:
+        if stream is not None:
+            stream.close()
+    return summary
+
+
+def edge_radius_batch(
+    inputs: Iterable[str | os.PathLike[str]],
+    *,
+    units: str = "um",
+    method: str = "global",
+    residual: str = "vertical",
+    rake_side: str = "left",
+    out: Path | None = None,
+    scheduler: Any = None,
+    progress: Callable[[int], None] | None = None,
+) -> BatchSummary:
+    """``honed edge radius`` over files, folders and globs (see :func:`run_file_batch`)."""
+    from honed._validation import check_choice
+
+    check_choice(units, ("um", "mm"), name="units")
+    files = expand_inputs(inputs)
+    func = partial(
+        edge_radius_records, units=units, method=method, residual=residual, rake_side=rake_side
+    )
+    return run_file_batch(func, files, out=out, scheduler=scheduler, progress=progress)
