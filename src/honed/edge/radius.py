@@ -254,12 +254,15 @@ def _psi_prime(u: FloatArray, loss: str) -> FloatArray:
 
 def _masked_median(values: FloatArray, mask: NDArray[np.bool_]) -> FloatArray:
     """Row-wise median of ``values`` over ``mask`` (NaN where a row is empty)."""
-    data = np.where(mask, values, np.nan)
-    with np.errstate(all="ignore"):
-        out: FloatArray = (
-            np.nanmedian(data, axis=1) if data.shape[1] else np.full(len(data), np.nan)
-        )
-    return out
+    if values.shape[1] == 0:
+        return np.full(len(values), np.nan)
+    data = np.sort(np.where(mask, values, np.inf), axis=1)
+    count = mask.sum(axis=1)
+    lo = np.maximum((count - 1) // 2, 0)
+    hi = np.maximum(count // 2, 0)
+    rows = np.arange(len(values))
+    out: FloatArray = 0.5 * (data[rows, lo] + data[rows, hi])
+    return np.where(count > 0, out, np.nan)
 
 
 # --------------------------------------------------------------------------------------------
@@ -271,7 +274,7 @@ def _masked_median(values: FloatArray, mask: NDArray[np.bool_]) -> FloatArray:
 def _model(
     p: FloatArray, x: FloatArray, z: FloatArray, residual: str, want_jac: bool = True
 ) -> tuple[FloatArray, FloatArray | None]:
-    """Residuals e (m, n) and Jacobian ∂e/∂p (m, n, 5) of the line–arc–line model."""
+    """Residuals e (m, n) and Jacobian ∂e/∂p (m, 5, n) of the line–arc–line model."""
     cx, cz, r, phi, beta = (p[:, i : i + 1] for i in range(5))
     half_arc = 0.5 * (np.pi - beta)
     th1 = phi - half_arc  # normal at the tangent point on the clockwise face
@@ -290,14 +293,14 @@ def _model(
         e = z - model
         if not want_jac:
             return e, None
-        jac = np.empty((*x.shape, 5))
+        jac = np.empty((x.shape[0], 5, x.shape[1]))
         inv_h = 1.0 / arc_h
-        jac[..., 0] = -np.where(flank, cs * inv_sn, u * inv_h)
-        jac[..., 1] = -1.0
-        jac[..., 2] = -np.where(flank, inv_sn, r * inv_h)
+        jac[:, 0] = -np.where(flank, cs * inv_sn, u * inv_h)
+        jac[:, 1] = -1.0
+        jac[:, 2] = -np.where(flank, inv_sn, r * inv_h)
         dth = np.where(flank, (u - r * cs) * inv_sn * inv_sn, 0.0)
-        jac[..., 3] = -dth
-        jac[..., 4] = -dth * np.where(side1, 0.5, -0.5)
+        jac[:, 3] = -dth
+        jac[:, 4] = -dth * np.where(side1, 0.5, -0.5)
         return e, jac
     v = z - cz
     ang = np.arctan2(v, u) - phi
@@ -311,13 +314,13 @@ def _model(
     e = np.where(flank, u * cs + v * sn, dist) - r
     if not want_jac:
         return e, None
-    jac = np.empty((*x.shape, 5))
-    jac[..., 0] = -np.where(flank, cs, u / dist)
-    jac[..., 1] = -np.where(flank, sn, v / dist)
-    jac[..., 2] = -1.0
+    jac = np.empty((x.shape[0], 5, x.shape[1]))
+    jac[:, 0] = -np.where(flank, cs, u / dist)
+    jac[:, 1] = -np.where(flank, sn, v / dist)
+    jac[:, 2] = -1.0
     dth = np.where(flank, -u * sn + v * cs, 0.0)
-    jac[..., 3] = dth
-    jac[..., 4] = dth * np.where(side1, 0.5, -0.5)
+    jac[:, 3] = dth
+    jac[:, 4] = dth * np.where(side1, 0.5, -0.5)
     return e, jac
 
 
@@ -462,6 +465,20 @@ class _BatchFit:
     face_rms: FloatArray
 
 
+def _inv(mats: FloatArray) -> FloatArray:
+    """Batched inverse; NaN for singular matrices."""
+    try:
+        return np.asarray(np.linalg.inv(mats), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        out = np.full_like(mats, np.nan)
+        for k in range(len(mats)):
+            try:
+                out[k] = np.linalg.inv(mats[k])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
 def _solve_lm(
     p: FloatArray,
     x: FloatArray,
@@ -471,8 +488,12 @@ def _solve_lm(
     scale: FloatArray,
     loss: str,
     max_iter: int,
-) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.int64]]:
-    """Minimize Σ ρ(e/scale) by IRLS-weighted Levenberg–Marquardt on every row at once."""
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.int64], FloatArray, FloatArray]:
+    """Minimize Σ ρ(e/scale) by IRLS-weighted Levenberg–Marquardt on every row at once.
+
+    Returns the parameters, a converged flag, iteration counts, and the residuals and
+    Jacobian at the returned parameters.
+    """
     m = len(p)
     lam = np.full(m, 1e-3)
     e, jac = _model(p, x, z, residual)
@@ -487,11 +508,15 @@ def _solve_lm(
         if not np.any(active):
             break
         idx = np.flatnonzero(active)
-        pa, ea, ja, va, sa = p[idx], e[idx], jac[idx], valid[idx], sc[idx]
+        if idx.size == m:
+            pa, ea, ja, va, sa, xa, za = p, e, jac, valid, sc, x, z
+        else:
+            pa, ea, ja, va, sa = p[idx], e[idx], jac[idx], valid[idx], sc[idx]
+            xa, za = x[idx], z[idx]
         w = np.where(va, _weight(ea / sa, loss), 0.0)
-        jw = ja * w[..., None]
-        a_mat = np.matmul(jw.transpose(0, 2, 1), ja)
-        g = np.matmul(jw.transpose(0, 2, 1), ea[..., None])[..., 0]
+        jw = ja * w[:, None, :]
+        a_mat = np.matmul(jw, ja.transpose(0, 2, 1))
+        g = np.matmul(jw, ea[..., None])[..., 0]
         diag = np.maximum(np.diagonal(a_mat, axis1=1, axis2=2), 1e-12)
         damped = a_mat + lam[idx, None, None] * diag[:, :, None] * eye
         try:
@@ -503,7 +528,7 @@ def _solve_lm(
         trial = pa + step
         ok = _valid_params(trial, residual)
         trial = np.where(ok[:, None], trial, pa)
-        et, jt = _model(trial, x[idx], z[idx], residual)
+        et, jt = _model(trial, xa, za, residual)
         assert jt is not None
         ct = np.where(va, _rho(et / sa, loss), 0.0).sum(axis=1)
         better = ok & (ct <= cost[idx])
@@ -511,19 +536,26 @@ def _solve_lm(
         gi = np.flatnonzero(better)
         bi = idx[gi]
         rel = np.abs(cost[bi] - ct[gi]) / np.maximum(cost[bi], 1e-300)
-        small = np.max(np.abs(step[gi][:, :3]), axis=1) <= 1e-8 * (1.0 + np.abs(pa[gi, 2]))
-        small &= np.max(np.abs(step[gi][:, 3:]), axis=1) <= 1e-9
-        p[bi] = trial[gi]
-        e[bi] = et[gi]
-        jac[bi] = jt[gi]
-        cost[bi] = ct[gi]
+        # Converged when the accepted step is below 1 % of every parameter's standard error
+        # (s·sqrt(diag A⁻¹)): stopping there moves the estimate by far less than its noise.
+        with np.errstate(all="ignore"):
+            se = sa[gi] * np.sqrt(np.abs(np.diagonal(_inv(a_mat[gi]), axis1=1, axis2=2)))
+        small = np.all(np.abs(step[gi]) <= 1e-2 * se, axis=1)
+        if gi.size == m:  # every row improved: take the new arrays without copying
+            p, e, jac = trial, et, jt
+            cost = ct
+        else:
+            p[bi] = trial[gi]
+            e[bi] = et[gi]
+            jac[bi] = jt[gi]
+            cost[bi] = ct[gi]
         lam[bi] = np.maximum(lam[bi] / 5.0, 1e-9)
-        done[bi] = (rel < 1e-10) | small
+        done[bi] = (rel < 1e-9) | small
         worse = idx[~better]
         lam[worse] *= 8.0
         done[worse] |= lam[worse] > 1e10
     converged = done & (lam <= 1e10)
-    return p, converged, iters
+    return p, converged, iters, e, jac
 
 
 def _covariance(
@@ -533,17 +565,20 @@ def _covariance(
     valid: NDArray[np.bool_],
     residual: str,
     scale: FloatArray,
+    e: FloatArray | None = None,
+    jac: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Sandwich covariance of the Tukey M-estimate; returns (cov, residuals, weights)."""
-    e, jac = _model(p, x, z, residual)
+    if e is None or jac is None:
+        e, jac = _model(p, x, z, residual)
     assert jac is not None
     u = e / scale[:, None]
     w = np.where(valid, _weight(u, "tukey"), 0.0)
     dpsi = np.where(valid, _psi_prime(u, "tukey"), 0.0)
     psi2 = (u * w) ** 2
     jt = jac.transpose(0, 2, 1)
-    a_mat = np.matmul(jt * dpsi[:, None, :], jac)
-    b_mat = np.matmul(jt * psi2[:, None, :], jac)
+    a_mat = np.matmul(jac * dpsi[:, None, :], jt)
+    b_mat = np.matmul(jac * psi2[:, None, :], jt)
     n_eff = (w > 0).sum(axis=1).astype(float)
     dof = np.maximum(n_eff - 5.0, 1.0)
     # Huber & Ronchetti (2009) Eq. (7.81): cov = s² n/(n-p) A⁻¹ B A⁻¹.
@@ -558,13 +593,28 @@ def _covariance(
     return cov, np.where(valid, e, np.nan), w
 
 
+def _robust_scale(
+    p: FloatArray, x: FloatArray, z: FloatArray, valid: NDArray[np.bool_], residual: str
+) -> FloatArray:
+    """1.4826·MAD of the residuals per row, floored to stay positive."""
+    e, _ = _model(p, x, z, residual, want_jac=False)
+    s = _MAD * _masked_median(np.abs(e), valid)
+    return np.maximum(np.where(np.isfinite(s), s, 1.0), 1e-9 * (1.0 + np.abs(p[:, 2])))
+
+
 def _fit_global_batch(
     x: FloatArray, z: FloatArray, valid: NDArray[np.bool_], residual: str, *, max_iter: int = 40
 ) -> _BatchFit:
-    """Fit the line–arc–line model to every row of (x, z) (invalid points masked)."""
+    """Fit the line–arc–line model to every row of (x, z) (invalid points masked).
+
+    Coarse to fine: the start and the Huber and first Tukey stages run on every d-th point
+    (about 250 per profile), the last Tukey stage on all points from that near-final start.
+    """
     x = np.where(valid, x, 0.0)
     z = np.where(valid, z, 0.0)
-    p_kasa, p_delta, edge_ok, face_rms = _start(x, z, valid)
+    d = max(1, x.shape[1] // 250)
+    xc, zc, vc = x[:, ::d], z[:, ::d], valid[:, ::d]
+    p_kasa, p_delta, edge_ok, face_rms = _start(xc, zc, vc)
     if residual == "vertical":
         # Keep the start inside the region where z(x) exists (both faces visible).
         half_arc = 0.5 * (np.pi - p_kasa[:, 4])
@@ -576,24 +626,26 @@ def _fit_global_batch(
     cost = np.full(m, np.inf)
     scale = np.ones(m)
     rows = np.flatnonzero(edge_ok)
+    e_best: FloatArray | None = None
+    jac_best: FloatArray | None = None
     for start in (p_kasa, p_delta):
         if rows.size == 0:
             break
         p = start[rows].copy()
         xr, zr, vr = x[rows], z[rows], valid[rows]
-        e, _ = _model(p, xr, zr, residual, want_jac=False)
-        s = _MAD * _masked_median(np.abs(e), vr)
-        s = np.maximum(np.where(np.isfinite(s), s, 1.0), 1e-9 * (1.0 + p[:, 2]))
-        p, _, it1 = _solve_lm(p, xr, zr, vr, residual, s, "huber", max_iter)
-        c_r = np.zeros(len(rows), dtype=bool)
-        it_r = it1
-        for _stage in range(2):
-            e, _ = _model(p, xr, zr, residual, want_jac=False)
-            s = _MAD * _masked_median(np.abs(e), vr)
-            s = np.maximum(np.where(np.isfinite(s), s, 1.0), 1e-9 * (1.0 + p[:, 2]))
-            p, c_r, it2 = _solve_lm(p, xr, zr, vr, residual, s, "tukey", max_iter)
+        xcr, zcr, vcr = xc[rows], zc[rows], vc[rows]
+        s = _robust_scale(p, xcr, zcr, vcr, residual)
+        p, _, it_r, _, _ = _solve_lm(p, xcr, zcr, vcr, residual, s, "huber", max_iter)
+        if d > 1:
+            s = _robust_scale(p, xcr, zcr, vcr, residual)
+            p, _, it2, _, _ = _solve_lm(p, xcr, zcr, vcr, residual, s, "tukey", max_iter)
             it_r = it_r + it2
-        e, _ = _model(p, xr, zr, residual, want_jac=False)
+        c_r = np.zeros(len(rows), dtype=bool)
+        e = jac = np.zeros(0)
+        for _stage in range(1 if d > 1 else 2):
+            s = _robust_scale(p, xr, zr, vr, residual)
+            p, c_r, it2, e, jac = _solve_lm(p, xr, zr, vr, residual, s, "tukey", max_iter)
+            it_r = it_r + it2
         # Compare starts on one scale: the final robust scale.
         c_val = np.where(vr, _rho(e / s[:, None], "tukey"), 0.0).sum(axis=1) * s**2
         take = c_r & ~conv[rows] | (c_r == conv[rows]) & (c_val < cost[rows])
@@ -603,9 +655,16 @@ def _fit_global_batch(
         iters[tr] += it_r[take]
         cost[tr] = c_val[take]
         scale[tr] = s[take]
+        if e_best is None or jac_best is None:
+            e_best = np.zeros_like(x)
+            jac_best = np.zeros((m, 5, x.shape[1]))
+        e_best[tr] = e[take]
+        jac_best[tr] = jac[take]
         # The second start runs only where the first did not converge.
         rows = rows[~conv[rows]]
-    cov, res, w = _covariance(p_best, x, z, valid, residual, scale)
+    if e_best is None or not edge_ok.all():
+        e_best = jac_best = None  # rows without an edge: evaluate at their start values
+    cov, res, w = _covariance(p_best, x, z, valid, residual, scale, e_best, jac_best)
     return _BatchFit(
         p=p_best,
         cov=cov,
@@ -700,44 +759,66 @@ def _form_factors(
     xq = cr * dx + sr * dz
     zq = -sr * dx + cr * dz
     lab = np.column_stack([np.cos(rot), np.sin(rot)]) if residual == "vertical" else None
-    w = np.where(valid, fit.weights, 0.0)
     s_start = r * np.cos(0.5 * beta) / sinh
+    # Only points near the hone constrain Sγ and Sα: pack them (|x| < 1.6 S sin(β/2) in the
+    # apex frame, room for K up to about 2.2) into a smaller array.
+    sel = valid & (fit.weights > 0) & (np.abs(xq) < 1.6 * (s_start * sinh)[:, None])
+    counts = sel.sum(axis=1)
+    width = max(int(counts.max()) if counts.size else 0, 1)
+    rows_i, cols_i = np.nonzero(sel)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    slot = np.arange(rows_i.size) - np.repeat(starts, counts)
+    xq_p = np.zeros((len(p), width))
+    zq_p = np.zeros((len(p), width))
+    w_p = np.zeros((len(p), width))
+    xq_p[rows_i, slot] = xq[rows_i, cols_i]
+    zq_p[rows_i, slot] = zq[rows_i, cols_i]
+    w_p[rows_i, slot] = fit.weights[rows_i, cols_i]
+    xq, zq, w = xq_p, zq_p, w_p
+    valid = w > 0
+    x = xq
     q = np.column_stack([s_start, s_start])
     lo, hi = 0.05 * s_start, 20.0 * s_start + 1e-6
     ok = np.ones(len(p), dtype=bool)
     cost = np.full(len(p), np.inf)
-    jac = np.zeros((*x.shape, 2))
+    jac = np.zeros((x.shape[0], 2, x.shape[1]))
     e = np.zeros_like(x)
-    for _ in range(12):
-        e = np.where(valid, _conic_residuals(q[:, 0], q[:, 1], xq, zq, beta, lab), 0.0)
-        cost = (w * e * e).sum(axis=1)
+
+    def resid(qq: FloatArray) -> FloatArray:
+        return np.where(valid, _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab), 0.0)
+
+    def linearize(qq: FloatArray, base: FloatArray) -> None:
         for j in range(2):
-            dq = q.copy()
-            hstep = 1e-6 * (1.0 + q[:, j])
+            dq = qq.copy()
+            hstep = 1e-6 * (1.0 + qq[:, j])
             dq[:, j] += hstep
-            ej = np.where(valid, _conic_residuals(dq[:, 0], dq[:, 1], xq, zq, beta, lab), 0.0)
-            jac[..., j] = (ej - e) / hstep[:, None]
-        jw = jac * w[..., None]
-        a_mat = np.matmul(jw.transpose(0, 2, 1), jac) + 1e-12 * np.eye(2)
-        g = np.matmul(jw.transpose(0, 2, 1), e[..., None])[..., 0]
+            jac[:, j] = (resid(dq) - base) / hstep[:, None]
+
+    e = resid(q)
+    cost = (w * e * e).sum(axis=1)
+    for _ in range(12):
+        linearize(q, e)
+        jw = jac * w[:, None, :]
+        a_mat = np.matmul(jw, jac.transpose(0, 2, 1)) + 1e-12 * np.eye(2)
+        g = np.matmul(jw, e[..., None])[..., 0]
         step = -np.linalg.solve(a_mat, g[..., None])[..., 0]
+        with np.errstate(all="ignore"):
+            se_q = np.sqrt(np.abs(np.diagonal(_inv(a_mat), axis1=1, axis2=2)))
+            se_q *= np.sqrt(cost / np.maximum(w.sum(axis=1), 1e-300))[:, None]
         step = np.clip(step, -0.5 * q, 0.5 * q)
         trial = np.clip(q + step, lo[:, None], hi[:, None])
-        et = np.where(valid, _conic_residuals(trial[:, 0], trial[:, 1], xq, zq, beta, lab), 0.0)
+        et = resid(trial)
         ct = (w * et * et).sum(axis=1)
         better = ct <= cost
         q = np.where(better[:, None], trial, q)
-        if np.all(np.abs(step) <= 1e-7 * (1.0 + np.abs(q))):
+        e = np.where(better[:, None], et, e)
+        cost = np.where(better, ct, cost)
+        if np.all((np.abs(step) <= 1e-2 * se_q) | (np.abs(step) <= 1e-9 * (1.0 + q))):
             break
-    e = np.where(valid, _conic_residuals(q[:, 0], q[:, 1], xq, zq, beta, lab), 0.0)
-    for j in range(2):
-        dq = q.copy()
-        hstep = 1e-6 * (1.0 + q[:, j])
-        dq[:, j] += hstep
-        ej = np.where(valid, _conic_residuals(dq[:, 0], dq[:, 1], xq, zq, beta, lab), 0.0)
-        jac[..., j] = (ej - e) / hstep[:, None]
-    jw = jac * w[..., None]
-    a_mat = np.matmul(jw.transpose(0, 2, 1), jac)
+    # The Jacobian of the last linearization (the final step is below 1 % of the standard
+    # errors) gives the covariance.
+    jw = jac * w[:, None, :]
+    a_mat = np.matmul(jw, jac.transpose(0, 2, 1))
     n_eff = (w > 0).sum(axis=1)
     s2 = (
         (w * e * e).sum(axis=1)
@@ -781,6 +862,24 @@ def _check_profile(profile: Profile) -> None:
         )
 
 
+def _point_stats(
+    p: FloatArray, x: FloatArray, z: FloatArray, weights: FloatArray, residuals: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Per row: points used (weight > 0), outliers (valid, weight 0), inlier rms, arc points."""
+    valid = np.isfinite(z)
+    used = valid & (weights > 0)
+    n_used = used.sum(axis=1)
+    n_out = (valid & (weights == 0)).sum(axis=1)
+    cx, cz, r, phi, beta = (p[:, i : i + 1] for i in range(5))
+    dx, dz = x - cx, np.where(valid, z, 0.0) - cz
+    cos_half = np.cos(0.5 * (np.pi - beta))
+    on_arc = used & (dx * np.cos(phi) + dz * np.sin(phi) >= cos_half * np.hypot(dx, dz))
+    ss = np.where(used, np.nan_to_num(residuals) ** 2, 0.0).sum(axis=1)
+    with np.errstate(all="ignore"):
+        rms = np.where(n_used > 0, np.sqrt(ss / np.maximum(n_used, 1)), np.nan)
+    return n_used, n_out, rms, on_arc.sum(axis=1)
+
+
 def _deg(value: float) -> float:
     return math.degrees(value)
 
@@ -803,6 +902,7 @@ def _finish(
     extra_warnings: Sequence[str] = (),
     raise_on_units: bool = True,
     n_outliers: int | None = None,
+    stats: tuple[float, float, float, float] | None = None,
 ) -> EdgeRadius:
     cx, cz, r, phi, beta = (float(v) for v in p)
     where = f" {profile.source}" if profile.source else ""
@@ -848,11 +948,14 @@ def _finish(
     cov = cov * np.outer(conv, conv)
     var = np.diag(cov)
     se = np.sqrt(np.where(var >= 0, var, np.nan))
-    used = weights > 0
-    n_used = int(np.count_nonzero(used))
-    valid = np.isfinite(profile.z)
-    n_drop = int(profile.n_points - np.count_nonzero(valid))
-    rms = float(np.sqrt(np.mean(np.square(residuals[used])))) if n_used else math.nan
+    if stats is None:
+        arrays = _point_stats(
+            p[None, :], profile.x[None, :], profile.z[None, :], weights[None, :], residuals[None, :]
+        )
+        stats = (float(arrays[0][0]), float(arrays[1][0]), float(arrays[2][0]), float(arrays[3][0]))
+    assert stats is not None
+    n_used, n_out_w, rms, arc_pts = int(stats[0]), int(stats[1]), float(stats[2]), int(stats[3])
+    n_drop = int(profile.n_points - profile.n_valid)
     notes: list[str] = list(extra_warnings)
     span = 180.0 - _deg(beta)
     if span < 60.0:
@@ -876,7 +979,7 @@ def _finish(
             "about 75° are beyond most optical instruments"
         )
     if n_outliers is None:
-        n_outliers = int(np.count_nonzero(valid & (weights == 0)))
+        n_outliers = n_out_w
     if n_outliers > 0.1 * max(profile.n_valid, 1):
         notes.append(
             f"{n_outliers} of {profile.n_valid} points were rejected as outliers; poor fit, "
@@ -886,12 +989,6 @@ def _finish(
         notes.append(
             f"the noise ({scale:.3g} µm) is large compared to the radius ({r:.3g} µm); poor fit"
         )
-    # Points on the arc.
-    arc_pts = 0
-    if used.any():
-        ang = np.arctan2(profile.z - cz, profile.x - cx) - phi
-        ang = (ang + np.pi) % (2 * np.pi) - np.pi
-        arc_pts = int(np.count_nonzero(used & (np.abs(ang) <= half_arc)))
     if arc_pts < 10:
         notes.append(f"only {arc_pts} points lie on the hone arc; sample more finely")
     k_note = ""
@@ -1026,6 +1123,7 @@ def measure_edge_radii(
         x, z, valid = _stack(chunk)
         fit = _fit_global_batch(x, z, valid, residual)
         s_ccw, s_cw, ff_cov, delta_r, _ = _form_factors(fit, x, z, valid, residual)
+        n_used, n_out, rms, n_arc = _point_stats(fit.p, x, z, fit.weights, fit.residuals)
         for i, prof in enumerate(chunk):
             if not fit.edge_ok[i] or fit.p[i, 4] > math.radians(175.0):
                 raise _no_edge(prof)
@@ -1045,6 +1143,7 @@ def measure_edge_radii(
                     iterations=int(fit.iterations[i]),
                     ff=(float(s_ccw[i]), float(s_cw[i]), ff_cov[i], float(delta_r[i])),
                     ff_method="conic (rational quadratic Bézier) hone fitted between the faces",
+                    stats=(float(n_used[i]), float(n_out[i]), float(rms[i]), float(n_arc[i])),
                 )
             )
     return out
