@@ -259,6 +259,20 @@ def test_bad_inputs(sim, capsys, tmp_path):
     _bad(capsys, ["probe", "simulate", "--out", str(tmp_path / "s"), "--probe", "x"], "probe='x'")
 
 
+def test_near_unit_normal_is_a_warning(sim, capsys, tmp_path):
+    alines = (sim / "artifact.csv").read_text().splitlines()
+    cells = alines[1].split(",")
+    cells[1:4] = [str(float(c) * 1.0005) for c in cells[1:4]]
+    p = tmp_path / "near.csv"
+    p.write_text("\n".join([alines[0], ",".join(cells), *alines[2:]]) + "\n")
+    code, out, err = _run(
+        capsys, ["probe", "calibrate", str(sim / "measurements.csv"), "--artifact", str(p)]
+    )
+    assert code == 0
+    assert err.startswith("warning: re-normalized artifact normals")
+    assert "Traceback" not in err
+
+
 def test_demo_sections(tmp_path):
     from honed.cli.probe import demo_sections
 

@@ -13,6 +13,7 @@ import numpy as np
 import typer
 
 from honed._results import to_jsonable
+from honed.cli import probe_design
 from honed.cli._common import JsonOption, ReportOption, emit, parse_vector, write_text_atomic
 from honed.errors import HonedWarning, InputError
 from honed.io.probe import (
@@ -87,8 +88,9 @@ def localize(
     offset = parse_vector(tip_offset, name="--tip-offset")
     if not np.isfinite(tip_radius) or tip_radius < 0:
         raise InputError(f"--tip-radius must be a finite number >= 0 [mm]; got {tip_radius!r}")
-    touch = read_touch_points(touch_file)
-    loc = _quiet(lambda: localize_artifact(touch, tip_radius=tip_radius, tip_offset=offset))
+    with _warnings_to_stderr():
+        touch = read_touch_points(touch_file)
+        loc = localize_artifact(touch, tip_radius=tip_radius, tip_offset=offset)
     if output is not None:
         write_artifact(output, loc.artifact)
     text = loc.summary() + (f"\nartifact written to {output}" if output else "")
@@ -128,20 +130,19 @@ def calibrate(
     report: ReportOption = None,
 ) -> None:
     """Calibrate a PLT probe (t, a) from readings on a localized polyhedron."""
-    measurements = read_measurements(measurements_file)
-    artifact = read_artifact(artifact_file)
-    check_same_facets(
-        measurements, artifact, measurements_file=measurements_file, artifact_file=artifact_file
-    )
-    cal = _quiet(
-        lambda: calibrate_probe(
+    with _warnings_to_stderr():
+        measurements = read_measurements(measurements_file)
+        artifact = read_artifact(artifact_file)
+        check_same_facets(
+            measurements, artifact, measurements_file=measurements_file, artifact_file=artifact_file
+        )
+        cal = calibrate_probe(
             measurements,
             artifact,
             method=method,
             theta_max_deg=theta_max,
             t_reference=t_reference,
         )
-    )
     result = cal.to_dict()
     if output is not None:
         write_text_atomic(output, json.dumps(to_jsonable(result), indent=2, allow_nan=False) + "\n")
@@ -172,20 +173,19 @@ def validate(
     report: ReportOption = None,
 ) -> None:
     """Compare PLT facet planes with touch-probe reference planes (Tables 2-4, Eqs. 20-28)."""
-    cal = read_calibration(calibration_file)
-    measurements = read_measurements(measurements_file)
-    reference = read_artifact(reference_file)
-    check_same_facets(
-        measurements,
-        reference,
-        measurements_file=measurements_file,
-        artifact_file=reference_file,
-    )
-    val = _quiet(
-        lambda: validate_calibration(
+    with _warnings_to_stderr():
+        cal = read_calibration(calibration_file)
+        measurements = read_measurements(measurements_file)
+        reference = read_artifact(reference_file)
+        check_same_facets(
+            measurements,
+            reference,
+            measurements_file=measurements_file,
+            artifact_file=reference_file,
+        )
+        val = validate_calibration(
             measurements, reference, t=cal.t, a=cal.a, gamma_reference=cal.gamma_reference
         )
-    )
     emit(
         val.to_dict(),
         text=val.summary(),
@@ -310,4 +310,9 @@ def demo_sections(out_dir: Path) -> list[Section]:
             exp = simulate_experiment(probe=name, seed=0)
         _write_experiment(folder / name, exp)
         sections.extend(report_probe.experiment_sections(exp, level=3))
+    sections.extend(probe_design.demo_sections(folder))
     return sections
+
+
+app.command("design")(probe_design.design)
+app.command("uncertainty")(probe_design.uncertainty)
