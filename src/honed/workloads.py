@@ -111,8 +111,44 @@ def run_probe_monte_carlo(
     )
 
 
+def _plain_numeric_xz(path: Path) -> tuple[Any, Any] | None:
+    """x, z of a plain numeric CSV (header, then numbers only), or None to use read_table.
+
+    The fast path of a batch: ``numpy.loadtxt`` takes a strict subset of what
+    :func:`honed.io.read_table` accepts (each of x and z named once in the header, every cell a
+    finite number, at least 3 rows).  Anything else -- dropouts, text, NaN, repeated columns --
+    returns None and goes through ``read_table``, which gives the one checked reading and its
+    messages.  For valid files both give the same numbers.
+    """
+    import numpy as np
+
+    try:
+        with path.open(encoding="utf-8", newline="") as handle:
+            header = [name.strip() for name in handle.readline().split(",")]
+            if header.count("x") != 1 or header.count("z") != 1 or '"' in "".join(header):
+                return None
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
+                data = np.loadtxt(
+                    handle,
+                    delimiter=",",
+                    usecols=(header.index("x"), header.index("z")),
+                    comments=None,
+                    ndmin=2,
+                )
+    except (OSError, ValueError, UnicodeDecodeError, IndexError):
+        return None
+    if data.shape[0] < 3 or not np.all(np.isfinite(data)):
+        return None
+    return data[:, 0].copy(), data[:, 1].copy()
+
+
 def _read_profile(path: Path, *, units: str) -> Any:
     from honed.edge.profile import make_profile
+
+    fast = _plain_numeric_xz(path)
+    if fast is not None:
+        return make_profile(fast[0], fast[1], units=units, source=path.name)
     from honed.io import Column, read_table
 
     frame = read_table(

@@ -1,0 +1,171 @@
+"""Scaling of the batch workloads on :mod:`honed.parallel` (issue 6): in process vs Dask.
+
+For the same batch, with the same seed, three ways to run it:
+
+- in process (the default: chunked and vectorized, no Dask);
+- Dask ``local:1`` (one worker process): the difference to in process is the overhead of the
+  scheduler (task submission, pickling, moving results back);
+- Dask ``local:2`` (two worker processes): the scaling on this machine.
+
+Workloads: the probe-calibration Monte Carlo (10⁶ trials of the 48-point calibration of
+``bench_probe``) and the edge-radius file batch (10⁴ CSV profiles, read + vectorized fit,
+the work of ``honed edge radius FOLDER``), plus the fit alone on in-memory profiles.  Results
+are checked to be identical across the three before any rate is printed.  Cluster start-up is
+timed separately (it is paid once per command).  Targets on the 2-core reference machine:
+probe MC ≥ 3·10⁵ trials/s, edge batch ≥ 1000 profiles/s, Dask overhead < 20 % at 10⁴
+profiles.
+
+``HONED_BENCH_TRIALS`` and ``HONED_BENCH_PROFILES`` change the sizes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from honed.cli._batch import run_file_batch
+from honed.edge.radius import measure_edge_radii
+from honed.edge.synthetic import synthesize_edge_profile
+from honed.errors import HonedWarning
+from honed.parallel import open_scheduler
+from honed.probe.uncertainty import plan_monte_carlo
+from honed.workloads import edge_radius_records, run_probe_monte_carlo
+
+TRIALS = int(os.environ.get("HONED_BENCH_TRIALS", 1_000_000))
+PROFILES = int(os.environ.get("HONED_BENCH_PROFILES", 10_000))
+SCHEDULERS = (None, "local:1", "local:2")
+
+
+def _probe_plan() -> Any:
+    from benchmarks.bench_probe import SIGMA_GAMMA, SIGMA_QUILL, _problem
+
+    meas, art, cov = _problem()
+    return plan_monte_carlo(
+        meas, art, sigma_gamma=SIGMA_GAMMA, sigma_quill=SIGMA_QUILL, artifact_covariance=cov
+    )
+
+
+def _profile(i: int) -> Any:
+    profile, _ = synthesize_edge_profile(
+        radius_um=15.0 + (i % 40), wedge_angle_deg=70.0 + (i % 30), noise_um=0.1, rng=i
+    )
+    return profile
+
+
+def _profile_files(count: int) -> list[Path]:
+    """``count`` synthetic profile CSVs, cached in the temp folder between runs."""
+    folder = Path(tempfile.gettempdir()) / f"honed-bench-profiles-{count}"
+    files = [folder / f"edge_{i:05d}.csv" for i in range(count)]
+    done = folder / "complete"
+    if not done.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", HonedWarning)
+            for i, path in enumerate(files):
+                p = _profile(i)
+                np.savetxt(path, np.column_stack([p.x, p.z]), fmt="%.5f", delimiter=",",
+                           header="x,z", comments="")  # fmt: skip
+        done.write_text("ok\n")
+    return files
+
+
+def _timed(func: Callable[[], Any]) -> tuple[float, Any]:
+    start = time.perf_counter()
+    value = func()
+    return time.perf_counter() - start, value
+
+
+def _row(name: str, items: int, unit: str, seconds: dict[str | None, float]) -> str:
+    base = seconds[None]
+    rates = [items / seconds[s] for s in SCHEDULERS]
+    overhead = seconds["local:1"] / base - 1.0
+    speedup = seconds["local:1"] / seconds["local:2"]
+    return (
+        f"| {name} | {items:,} {unit} | {rates[0]:,.0f} | {rates[1]:,.0f} | {rates[2]:,.0f} | "
+        f"{overhead:+.0%} | {speedup:.2f}x |"
+    )
+
+
+def main() -> None:
+    warnings.simplefilter("ignore", HonedWarning)
+    plan = _probe_plan()
+    files = _profile_files(PROFILES)
+    n_fit = min(PROFILES, 2000)
+    memory_profiles = [_profile(i) for i in range(n_fit)]
+
+    fit_s, _ = _timed(lambda: measure_edge_radii(memory_profiles))
+    mc: dict[str | None, float] = {}
+    edge: dict[str | None, float] = {}
+    startup: dict[str, float] = {}
+    reference_mc = reference_edge = None
+    for scheduler in SCHEDULERS:
+        start = time.perf_counter()
+        with open_scheduler(scheduler) as executor:
+            if scheduler is not None:
+                startup[scheduler] = time.perf_counter() - start
+                # warm the workers (imports) before timing
+                run_probe_monte_carlo(plan, trials=20_000, seed=0, scheduler=executor)
+                run_file_batch(partial(edge_radius_records), files[:8], scheduler=executor)
+            best = np.inf
+            for _ in range(2):
+                seconds, result = _timed(
+                    lambda ex=executor: run_probe_monte_carlo(
+                        plan, trials=TRIALS, seed=3, scheduler=ex
+                    )
+                )
+                best = min(best, seconds)
+            mc[scheduler] = best
+            if reference_mc is None:
+                reference_mc = result.samples
+            elif result.samples.tobytes() != reference_mc.tobytes():
+                raise AssertionError(f"probe Monte Carlo differs on {scheduler}")
+            edge[scheduler], summary = _timed(
+                lambda ex=executor: run_file_batch(
+                    partial(edge_radius_records), files, scheduler=ex
+                )
+            )
+            if summary.failures:
+                raise AssertionError(f"edge batch failed: {summary.failures[0]}")
+            if reference_edge is None:
+                reference_edge = summary.records
+            elif summary.records != reference_edge:
+                raise AssertionError(f"edge batch differs on {scheduler}")
+
+    print("Batch workloads: items/s in process and on a local Dask cluster (same seed, same")
+    print("results bit for bit; overhead = local:1 vs in process; speed-up = local:2 vs local:1)")
+    print()
+    print(
+        "| workload | batch | in process | Dask local:1 | Dask local:2 | Dask overhead | speed-up |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    print(_row("probe Monte Carlo (reduced draw)", TRIALS, "trials", mc))
+    print(_row("edge radius, CSV files (read + fit)", PROFILES, "files", edge))
+    print(
+        f"| edge radius fit only, in memory | {n_fit:,} profiles | {n_fit / fit_s:,.0f} | | | | |"
+    )
+    print()
+    print(
+        "cluster start-up (paid once per command): "
+        + ", ".join(f"{k} {v:.1f} s" for k, v in startup.items())
+    )
+    best_mc = max(TRIALS / s for s in mc.values())
+    best_edge = max(PROFILES / s for s in edge.values())
+    overhead = edge["local:1"] / edge[None] - 1.0
+    print(f"target probe MC >= 3e5 trials/s: best {best_mc:.3g} -> "
+          f"{'met' if best_mc >= 3e5 else 'NOT met'}")  # fmt: skip
+    print(f"target edge batch >= 1000 profiles/s: best {best_edge:.0f} -> "
+          f"{'met' if best_edge >= 1000 else 'NOT met'}")  # fmt: skip
+    print(f"target Dask overhead < 20 % at {PROFILES} profiles: {overhead:+.1%} -> "
+          f"{'met' if overhead < 0.20 else 'NOT met'}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
