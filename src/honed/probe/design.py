@@ -290,7 +290,8 @@ def find_alpha_min(theta_max_deg: float, *, geometry: str = "corner") -> float:
     >>> round(find_alpha_min(30.0), 6), round(find_alpha_min(30.0, geometry="pyramid"), 6)
     (45.584691, 60.0)
     """
-    theta = np.degrees(_check_angle(theta_max_deg, name="theta_max_deg"))
+    _check_angle(theta_max_deg, name="theta_max_deg")
+    theta = float(theta_max_deg)
     check_choice(geometry, GEOMETRIES, name="geometry")
 
     def excess(alpha: float) -> float:
@@ -885,7 +886,8 @@ def optimize_design(
     >>> bool(opt.improvement >= 1.0)
     True
     """
-    theta_max = np.degrees(_check_angle(theta_max_deg, name="theta_max_deg"))
+    _check_angle(theta_max_deg, name="theta_max_deg")
+    theta_max = float(theta_max_deg)
     check_choice(criterion, CRITERIA, name="criterion")
     check_choice(geometry, GEOMETRIES, name="geometry")
     amin = find_alpha_min(theta_max, geometry=geometry)

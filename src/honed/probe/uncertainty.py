@@ -54,6 +54,7 @@ __all__ = [
     "artifact_covariance_from_sigmas",
     "evaluate_uncertainty",
     "plan_monte_carlo",
+    "predict_facet_centers",
     "propagate_uncertainty",
     "run_monte_carlo",
     "simulate_trials",
@@ -195,6 +196,24 @@ def artifact_covariance_from_sigmas(
     cov[:, 3, :3] = sn**2 * tc
     cov[:, 3, 3] = sn**2 * np.einsum("ja,ja->j", c, tc) + sp**2
     return cov
+
+
+def predict_facet_centers(measurements: Measurements, artifact: Artifact) -> NDArray[np.float64]:
+    """Centroid of the measured points (Eq. 2 with the linear calibration) on each facet [mm].
+
+    The natural place to state a localized plane's position uncertainty
+    (:func:`artifact_covariance_from_sigmas`); facets without readings get the plane's point
+    nearest the origin.
+    """
+    h, _, _ = solve_calibration(measurements, artifact)
+    rows = facet_rows(measurements, artifact)
+    x = measurements.quill + h[3:] + measurements.gamma[:, None] * h[:3]  # Eq. (2)
+    centers = artifact.normal * artifact.offset[:, None]
+    for j in range(artifact.n_facets):
+        sel = rows == j
+        if np.any(sel):
+            centers[j] = x[sel].mean(axis=0)
+    return centers
 
 
 def _check_nonnegative(value: float, *, name: str, unit: str) -> float:
