@@ -2,9 +2,29 @@
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
 import typer
 
-__all__ = ["app"]
+from honed.cli import edge_radius
+from honed.cli._common import JsonOption, ReportOption, emit
+from honed.edge.forces import analyze_forces
+from honed.edge.variability import (
+    analyze_nested_variance,
+    fit_along_edge,
+    fit_corner_model,
+)
+from honed.errors import HonedWarning, InputError
+from honed.io.edge import RadiiTable, read_forces, read_radii, write_forces, write_radii
+from honed.report import Section, Text
+
+__all__ = ["app", "demo_sections"]
 
 app = typer.Typer(
     name="edge",
@@ -13,3 +33,297 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
+app.command("radius")(edge_radius.radius)
+
+UNITS = {"radius": "um", "variance": "um^2", "position": "mm", "force": "N/mm", "h": "mm"}
+
+
+class Analysis(StrEnum):
+    auto = "auto"
+    nested = "nested"
+    along_edge = "along-edge"
+    corner = "corner"
+
+
+class Replicate(StrEnum):
+    scan = "scan"
+    location = "location"
+
+
+@contextmanager
+def _warnings_to_stderr() -> Iterator[None]:
+    """Show the core's HonedWarnings as ``warning: ...`` lines on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HonedWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, HonedWarning):
+            typer.echo(f"warning: {w.message}", err=True)
+        else:  # pragma: no cover - foreign warnings pass through unchanged
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def _choose(table: RadiiTable, analysis: str) -> str:
+    if analysis != "auto":
+        return analysis
+    if table.corner is not None:
+        return "corner"
+    keys = np.char.add(np.char.add(table.insert, "\x1f"), table.edge)
+    for key in np.unique(keys):
+        if np.unique(table.position[keys == key]).shape[0] >= 3:
+            return "along-edge"
+    return "nested"
+
+
+def _analyze_radii(
+    table: RadiiTable, analysis: str, replicate: str, nominal: float | None
+) -> tuple[str, Any]:
+    kind = _choose(table, analysis)
+    if kind == "corner":
+        if table.corner is None:
+            raise InputError(
+                f"edge radii file {table.path} has no 'corner' column; the corner analysis "
+                "needs one (corner label within the insert)"
+            )
+        return kind, fit_corner_model(
+            table.radius_um,
+            insert=table.insert,
+            corner=table.corner,
+            position=np.asarray([f"{p:g}" for p in table.position]),
+        )
+    if kind == "along-edge":
+        return kind, fit_along_edge(
+            table.position, table.radius_um, insert=table.insert, edge=table.edge
+        )
+    return kind, analyze_nested_variance(
+        table.radius_um,
+        insert=table.insert,
+        edge=table.edge,
+        replicate=replicate,
+        nominal_um=nominal,
+    )
+
+
+def _parse_nominal(text: str | None, sets: list[str]) -> dict[str, float]:
+    if text is None:
+        return {}
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    out: dict[str, float] = {}
+    try:
+        if len(parts) == 1 and "=" not in parts[0]:
+            return dict.fromkeys(sets, float(parts[0]))
+        for part in parts:
+            key, value = part.split("=", 1)
+            out[key.strip()] = float(value)
+    except ValueError:
+        raise InputError(
+            f"--nominal must be a radius in µm or SET=UM pairs such as A=50.8,B=101.6; got {text!r}"
+        ) from None
+    unknown = [k for k in out if k not in sets]
+    if unknown:
+        raise InputError(
+            f"--nominal names set {unknown[0]!r}, which is not in the file (sets: "
+            f"{', '.join(s for s in sets if s) or 'none'})"
+        )
+    return out
+
+
+@app.command("variability")
+def variability(
+    radii: Annotated[
+        Path, typer.Argument(help="CSV insert,edge,position,radius_um[,corner][,set].")
+    ],
+    analysis: Annotated[
+        Analysis,
+        typer.Option(
+            "--analysis",
+            help="nested (insert / edge-within-insert), along-edge (parabola in position), "
+            "corner (GLM); auto: corner if a corner column exists, along-edge if an edge has "
+            "3+ positions, else nested.",
+        ),
+    ] = Analysis.auto,
+    replicate: Annotated[
+        Replicate,
+        typer.Option(
+            "--replicate",
+            help="Rows with the same insert, edge and position are repeat scans (their "
+            "variance is measurement) or neighbouring locations.",
+        ),
+    ] = Replicate.scan,
+    nominal: Annotated[
+        str | None,
+        typer.Option(
+            "--nominal",
+            metavar="UM|SET=UM,...",
+            help="Nominal radius [µm] for the insert-mean bands: one number, or one per set "
+            "such as A=50.8,B=101.6,C=152.4.",
+        ),
+    ] = None,
+    json_output: JsonOption = False,
+    report: ReportOption = None,
+) -> None:
+    """Variability of measured hone radii: nested ANOVA, variance components, along-edge, corner."""
+    table = read_radii(radii)
+    sets = [""] if table.set is None else list(dict.fromkeys(table.set.tolist()))
+    nominals = _parse_nominal(nominal, sets)
+    results: list[tuple[str, str, Any]] = []
+    with _warnings_to_stderr():
+        for name in sets:
+            sub = table if table.set is None else table.select(np.asarray(table.set == name))
+            try:
+                kind, res = _analyze_radii(sub, analysis.value, replicate.value, nominals.get(name))
+            except InputError as exc:
+                prefix = f"set {name}: " if name else ""
+                raise type(exc)(f"{radii}: {prefix}{exc}") from None
+            results.append((name, kind, res))
+    payload = {
+        "file": str(radii),
+        "sets": [{"set": n or None, "analysis": k, "result": r.to_dict()} for n, k, r in results],
+        "units": UNITS,
+    }
+    text = "\n\n".join(
+        (f"set {n} ({k})\n" if n else f"({k})\n") + r.summary() for n, k, r in results
+    )
+
+    def sections() -> list[Section]:
+        from honed.report.edge import along_edge_blocks, corner_blocks, nested_blocks
+
+        blocks: list[Any] = []
+        nested = {n: r for n, k, r in results if k == "nested"}
+        along = {n: r for n, k, r in results if k == "along-edge"}
+        if nested:
+            blocks += nested_blocks(nested)
+        if along:
+            blocks += along_edge_blocks(along)
+        for _n, k, r in results:
+            if k == "corner":
+                blocks += corner_blocks(r)
+        return [Section(f"Edge-radius variability: {radii.name}", blocks)]
+
+    emit(
+        payload,
+        text=text,
+        json_output=json_output,
+        report=report,
+        report_title="honed edge variability",
+        sections=sections,
+    )
+
+
+@app.command("forces")
+def forces(
+    forces_csv: Annotated[
+        Path,
+        typer.Argument(
+            metavar="FORCES.csv", help="CSV material,edge_radius_um,h_mm,fc_n_per_mm,ft_n_per_mm."
+        ),
+    ],
+    predict_radius: Annotated[
+        float | None,
+        typer.Option(
+            "--predict-radius", metavar="UM", help="Predict the forces at this radius [µm]."
+        ),
+    ] = None,
+    radius_stderr: Annotated[
+        float,
+        typer.Option(
+            "--radius-stderr", metavar="UM", help="Standard uncertainty of that radius [µm]."
+        ),
+    ] = 0.0,
+    confidence: Annotated[
+        float, typer.Option("--confidence", help="Level of the bands and intervals.")
+    ] = 0.95,
+    json_output: JsonOption = False,
+    report: ReportOption = None,
+) -> None:
+    """Force lines per (material, radius) with bands, pooled F ~ h·r model and a prediction."""
+    table = read_forces(forces_csv)
+    with _warnings_to_stderr():
+        try:
+            res = analyze_forces(
+                table.material,
+                table.edge_radius_um,
+                table.h_mm,
+                table.fc_n_per_mm,
+                table.ft_n_per_mm,
+                confidence=confidence,
+                predict_radius_um=predict_radius,
+                radius_stderr_um=radius_stderr,
+            )
+        except InputError as exc:
+            raise type(exc)(f"{forces_csv}: {exc}") from None
+    payload = {"file": str(forces_csv), **res.to_dict()}
+
+    def sections() -> list[Section]:
+        from honed.report.edge import force_blocks
+
+        return [Section(f"Cutting forces: {forces_csv.name}", force_blocks(res))]
+
+    emit(
+        payload,
+        text=res.summary(),
+        json_output=json_output,
+        report=report,
+        report_title="honed edge forces",
+        sections=sections,
+    )
+
+
+def demo_sections(out_dir: Path) -> list[Section]:
+    """Simulate the Schimmel et al. study from profiles, analyze it, compare with the paper."""
+    from honed.edge.study import analyze_schimmel_study, simulate_schimmel_study
+    from honed.report.edge import (
+        along_edge_blocks,
+        comparison_section,
+        corner_blocks,
+        force_blocks,
+        nested_blocks,
+        zone_selection_blocks,
+    )
+
+    study = simulate_schimmel_study()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HonedWarning)
+        result = analyze_schimmel_study(study)
+    folder = out_dir / "edge"
+    files = {
+        "radii_centre.csv": study.centre,
+        "radii_gauge.csv": study.gauge,
+        "radii_along_edge.csv": study.along_edge,
+        "radii_corner.csv": study.corner,
+    }
+    for name, data in files.items():
+        write_radii(folder / name, data)
+    write_forces(folder / "forces.csv", study.forces)
+    intro = Text(
+        f"Schimmel, Manjunathaiah & Endres (2000) simulated end to end: {study.n_profiles} "
+        "synthetic hone profiles (TPG432, wedge 79°, 0.05 µm height noise) measured with the "
+        "global line-arc-line fit, then the paper's statistics done right. Data files: "
+        + ", ".join(f"edge/{n}" for n in [*files, "forces.csv"])
+        + ". Regenerate: honed edge variability edge/radii_centre.csv --replicate location "
+        "--nominal A=50.8,B=101.6,C=152.4; honed edge variability edge/radii_along_edge.csv; "
+        "honed edge variability edge/radii_corner.csv; honed edge forces edge/forces.csv "
+        "--predict-radius 75.6."
+    )
+    return [
+        Section("Edge radius variability and forces (Schimmel et al.)", [intro]),
+        comparison_section(result.comparisons, title="Paper vs ours"),
+        Section(
+            "Edge-centre radii: nested ANOVA, variance components, insert means",
+            nested_blocks(result.nested),
+            level=3,
+        ),
+        Section(
+            "Gauge study (set A, repeat scans): share due to measurement",
+            nested_blocks({"A": result.gauge}),
+            level=3,
+        ),
+        Section("Variation along the edge", along_edge_blocks(result.along_edge), level=3),
+        Section("Variation around the corner", corner_blocks(result.corner), level=3),
+        Section("Forces versus uncut chip thickness", force_blocks(result.forces), level=3),
+        Section(
+            "Fig. 4 simulated: choice of the zone along the edge",
+            zone_selection_blocks(result.zone_selection),
+            level=3,
+        ),
+    ]

@@ -1,0 +1,206 @@
+"""``honed edge radius PROFILE...``: hone radius of cutting edges from profile files.
+
+Registered in :mod:`honed.cli.edge` by ``app.command("radius")(edge_radius.radius)``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from honed.cli._common import JsonOption, QuietOption, ReportOption, emit, progress
+from honed.errors import HonedWarning, InputError
+
+__all__ = ["radius", "radius_records"]
+
+CHUNK = 64
+"""Profiles fitted together per progress step."""
+
+
+class Units(StrEnum):
+    um = "um"
+    mm = "mm"
+
+
+class Residual(StrEnum):
+    vertical = "vertical"
+    orthogonal = "orthogonal"
+
+
+class Method(StrEnum):
+    global_ = "global"
+    segmented = "segmented"
+
+
+class RakeSide(StrEnum):
+    left = "left"
+    right = "right"
+
+
+def _parse_positions(text: str) -> list[float]:
+    try:
+        values = [float(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        values = []
+    if not values:
+        raise InputError(
+            f"--positions must be comma-separated positions along the edge in µm such as "
+            f"-1000,0,1000; got {text!r}"
+        )
+    return values
+
+
+def radius_records(files: list[str], results: list[Any]) -> list[dict[str, Any]]:
+    """The DESIGN.md ``edge radius`` JSON objects, one per profile."""
+    keys = (
+        "radius_um",
+        "radius_stderr_um",
+        "wedge_angle_deg",
+        "delta_r_um",
+        "s_gamma_um",
+        "s_alpha_um",
+        "k_factor",
+        "fit_rms_um",
+        "n_points",
+        "converged",
+        "warnings",
+    )
+    out = []
+    for name, res in zip(files, results, strict=True):
+        data = res.to_dict()
+        record: dict[str, Any] = {"file": name}
+        record.update({k: data[k] for k in keys})
+        for extra in (
+            "s_bar_um",
+            "k_factor_stderr",
+            "arc_span_deg",
+            "center_um",
+            "apex_um",
+            "tangent_points_um",
+            "bisector_deg",
+            "wedge_angle_stderr_deg",
+            "noise_um",
+            "n_used",
+            "n_outliers",
+            "n_dropouts",
+            "method",
+            "residual",
+            "radius_definition",
+            "form_factor_method",
+            "rake_side",
+        ):
+            record[extra] = data[extra]
+        record["units"] = data["units"]
+        out.append(record)
+    return out
+
+
+def radius(
+    profiles: Annotated[
+        list[str],
+        typer.Argument(
+            metavar="PROFILE...",
+            help="Profile files (CSV x,z; X3P profile or areal; instrument formats with "
+            "honed[formats]), folders or quoted glob patterns.",
+        ),
+    ],
+    units: Annotated[
+        Units, typer.Option("--units", help="Length unit of CSV files (X3P carries its own).")
+    ] = Units.um,
+    residual: Annotated[
+        Residual,
+        typer.Option(
+            "--residual",
+            help="vertical: height maps (noise in z only); orthogonal: contours.",
+        ),
+    ] = Residual.vertical,
+    method: Annotated[
+        Method,
+        typer.Option(
+            "--method",
+            help="global: robust line-arc-line fit to all points; segmented: classic "
+            "threshold + circle.",
+        ),
+    ] = Method.global_,
+    rake_side: Annotated[
+        RakeSide,
+        typer.Option("--rake-side", help="Side of the rake face (Sγ) when the edge points up."),
+    ] = RakeSide.left,
+    positions: Annotated[
+        str,
+        typer.Option(
+            "--positions",
+            metavar="UM,UM,...",
+            help="Areal scans: positions along the edge line [µm, from the scan centre] "
+            "where cross-sections are cut.",
+        ),
+    ] = "0",
+    json_output: JsonOption = False,
+    report: ReportOption = None,
+    quiet: QuietOption = False,
+) -> None:
+    """Hone radius, wedge angle and form factors (Sγ, Sα, K, Δr) of each profile."""
+    from honed.cli._batch import expand_inputs
+    from honed.edge.profile import Profile, Surface, extract_edge_profiles
+    from honed.edge.radius import measure_edge_radii
+    from honed.io.profiles import read_profile_file
+
+    where = _parse_positions(positions)
+    files = expand_inputs(profiles)
+    names: list[str] = []
+    items: list[Profile] = []
+    for path in progress(files, total=len(files), description="reading", quiet=quiet):
+        data = read_profile_file(path, units=units.value)
+        if isinstance(data, Surface):
+            cuts = extract_edge_profiles(data, positions_um=where)
+            for pos, cut in zip(where, cuts, strict=True):
+                names.append(f"{path}@{pos:g}um")
+                items.append(Profile(x=cut.x, z=cut.z, source=f"{Path(path).name} at {pos:g} µm"))
+        else:
+            names.append(str(path))
+            items.append(data)
+    results: list[Any] = []
+    chunks = [items[i : i + CHUNK] for i in range(0, len(items), CHUNK)]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HonedWarning)
+        for chunk in progress(chunks, total=len(chunks), description="fitting", quiet=quiet):
+            results.extend(
+                measure_edge_radii(
+                    chunk,
+                    method=method.value,
+                    residual=residual.value,
+                    rake_side=rake_side.value,
+                )
+            )
+    for w in caught:
+        if issubclass(w.category, HonedWarning):
+            typer.echo(f"warning: {w.message}", err=True)
+    records = radius_records(names, results)
+    lines = [
+        f"{'file':<40} {'r [µm]':>10} {'± [µm]':>8} {'β [°]':>7} {'K':>6} {'rms [µm]':>9}  conv",
+    ]
+    for name, res in zip(names, results, strict=True):
+        short = name if len(name) <= 40 else "…" + name[-39:]
+        lines.append(
+            f"{short:<40} {res.radius_um:>10.3f} {res.radius_stderr_um:>8.3f} "
+            f"{res.wedge_angle_deg:>7.2f} {res.k_factor:>6.3f} {res.fit_rms_um:>9.4f}  "
+            f"{'yes' if res.converged else 'NO'}"
+        )
+
+    def sections() -> list[Any]:
+        from honed.report.edge_radius import edge_radius_sections
+
+        return edge_radius_sections(names, items, results)
+
+    emit(
+        records,
+        text="\n".join(lines),
+        json_output=json_output,
+        report=report,
+        report_title="honed edge radius",
+        sections=sections,
+    )
