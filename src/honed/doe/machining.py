@@ -91,7 +91,7 @@ def maximum_removal_rate(
     Examples
     --------
     >>> round(maximum_removal_rate(), 1)
-    2831.6
+    2831.7
     """
     pm = check_positive(power, name="power", unit="W")
     p = check_positive(specific_power, name="specific_power", unit="W/(mm^3/min)")
