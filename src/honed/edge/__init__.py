@@ -9,11 +9,17 @@ components, along-edge and corner studies) in :mod:`honed.edge.variability`; for
 References
 ----------
 Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, "Edge Radius Variability and Force
-Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1.1285920
+Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1.1286220
 """
 
 from __future__ import annotations
 
+from honed.edge.forces import (
+    ForceAnalysis,
+    ZoneSelectionStudy,
+    analyze_forces,
+    simulate_zone_selection,
+)
 from honed.edge.profile import (
     Profile,
     Surface,
@@ -23,8 +29,26 @@ from honed.edge.profile import (
 )
 from honed.edge.radius import EdgeRadius, measure_edge_radii, measure_edge_radius
 from honed.edge.synthetic import EdgeTruth, synthesize_edge_profile
+from honed.edge.variability import (
+    AlongEdge,
+    CornerModel,
+    NestedAnova,
+    analyze_nested_variance,
+    fit_along_edge,
+    fit_corner_model,
+)
 
 __all__: list[str] = [
+    "AlongEdge",
+    "CornerModel",
+    "ForceAnalysis",
+    "NestedAnova",
+    "ZoneSelectionStudy",
+    "analyze_forces",
+    "analyze_nested_variance",
+    "fit_along_edge",
+    "fit_corner_model",
+    "simulate_zone_selection",
     "EdgeRadius",
     "EdgeTruth",
     "Profile",

@@ -94,6 +94,8 @@ class ForceLine(Result):
     h_min: float
     h_max: float
     confidence: float
+    h_mm: tuple[float, ...] = ()
+    force: tuple[float, ...] = ()
 
     def band(self, h: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Fitted mean force [N/mm] and confidence half-width [N/mm] at ``h`` [mm]."""
@@ -281,6 +283,8 @@ def _fit_line(
         h_min=float(h.min()),
         h_max=float(h.max()),
         confidence=confidence,
+        h_mm=tuple(float(v) for v in h),
+        force=tuple(float(v) for v in f),
     )
 
 

@@ -250,6 +250,8 @@ class EdgeParabola(Result):
     p_curvature: float | None
     vertex_mm: float | None
     residual_sd_um: float | None
+    positions_mm: tuple[float, ...] = ()
+    radii_um: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -884,6 +886,8 @@ def _parabola(edge: str, x: NDArray[np.float64], y: NDArray[np.float64]) -> Edge
         p_curvature=p_curv,
         vertex_mm=vertex,
         residual_sd_um=sd,
+        positions_mm=tuple(float(v) for v in x),
+        radii_um=tuple(float(v) for v in y),
     )
 
 

@@ -1,0 +1,206 @@
+"""Edge tables: measured radii and cutting forces (CSV).
+
+Formats (DESIGN.md; CSV with a header row, extra columns ignored):
+
+- radii: ``insert,edge,position,radius_um`` (+ optional ``corner``, ``set``) -- one measured
+  hone radius [µm] per row; ``position`` along the edge from its centre [mm] (for the corner
+  study: the place on the corner, e.g. the angle [deg]); labels are text.  Several rows with the
+  same insert, edge and position are repeat scans (or neighbouring sites, see
+  ``--replicate``).
+- forces: ``material,edge_radius_um,h_mm,fc_n_per_mm,ft_n_per_mm`` -- one cutting test per row:
+  edge radius in the zone of cut [µm], uncut chip thickness [mm], cutting and thrust force per
+  unit width of cut [N/mm].
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from honed.errors import InputError
+from honed.io.tables import Column, read_table, write_table
+
+__all__ = [
+    "FORCE_COLUMNS",
+    "RADII_COLUMNS",
+    "ForceTable",
+    "RadiiTable",
+    "read_forces",
+    "read_radii",
+    "write_forces",
+    "write_radii",
+]
+
+RADII_COLUMNS = (
+    Column("insert", "text"),
+    Column("edge", "text"),
+    Column("position", unit="mm"),
+    Column("radius_um", unit="um"),
+    Column("corner", "text", required=False),
+    Column("set", "text", required=False),
+)
+FORCE_COLUMNS = (
+    Column("material", "text"),
+    Column("edge_radius_um", unit="um"),
+    Column("h_mm", unit="mm"),
+    Column("fc_n_per_mm", unit="N/mm"),
+    Column("ft_n_per_mm", unit="N/mm"),
+)
+RADIUS_RANGE_UM = (0.1, 2000.0)
+
+
+@dataclass(frozen=True)
+class RadiiTable:
+    """Columns of a radii file (labels as str arrays; ``corner``/``set`` None when absent)."""
+
+    insert: NDArray[np.str_]
+    edge: NDArray[np.str_]
+    position: NDArray[np.float64]
+    radius_um: NDArray[np.float64]
+    corner: NDArray[np.str_] | None
+    set: NDArray[np.str_] | None
+    path: str = ""
+
+    def __len__(self) -> int:
+        return int(self.radius_um.shape[0])
+
+    def select(self, mask: NDArray[np.bool_]) -> RadiiTable:
+        """The rows where ``mask`` is true."""
+        return RadiiTable(
+            insert=self.insert[mask],
+            edge=self.edge[mask],
+            position=self.position[mask],
+            radius_um=self.radius_um[mask],
+            corner=None if self.corner is None else self.corner[mask],
+            set=None if self.set is None else self.set[mask],
+            path=self.path,
+        )
+
+
+@dataclass(frozen=True)
+class ForceTable:
+    """Columns of a forces file."""
+
+    material: NDArray[np.str_]
+    edge_radius_um: NDArray[np.float64]
+    h_mm: NDArray[np.float64]
+    fc_n_per_mm: NDArray[np.float64]
+    ft_n_per_mm: NDArray[np.float64]
+    path: str = ""
+
+
+def _check_radius(values: NDArray[np.float64], *, file: Path, column: str, what: str) -> None:
+    lo, hi = RADIUS_RANGE_UM
+    bad = (values < lo) | (values > hi)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        hint = (
+            "; the values look like mm, give µm (× 1000)"
+            if values[i] < lo and values[i] > 0
+            else "; check the units (µm expected)"
+        )
+        raise InputError(
+            f"{what} file {file}, row {i + 2}: {column} = {values[i]:g} is outside "
+            f"{lo:g}-{hi:g} µm{hint}"
+        )
+
+
+def read_radii(path: str | os.PathLike[str]) -> RadiiTable:
+    """Read an ``insert,edge,position,radius_um[,corner][,set]`` file.
+
+    Raises
+    ------
+    InputError
+        Missing columns, non-numeric cells, empty labels, radii outside 0.1-2000 µm (wrong
+        units), fewer than 3 rows.
+    """
+    what = "edge radii"
+    file = Path(path)
+    frame = read_table(file, RADII_COLUMNS, what=what, min_rows=3)
+    radius = frame["radius_um"].to_numpy(dtype=float)
+    _check_radius(radius, file=file, column="radius_um", what=what)
+
+    def text(name: str) -> NDArray[np.str_] | None:
+        if name not in frame.columns:
+            return None
+        return np.asarray(frame[name].astype(str).to_numpy(), dtype=str)
+
+    insert, edge = text("insert"), text("edge")
+    assert insert is not None and edge is not None
+    return RadiiTable(
+        insert=insert,
+        edge=edge,
+        position=frame["position"].to_numpy(dtype=float),
+        radius_um=radius,
+        corner=text("corner"),
+        set=text("set"),
+        path=str(file),
+    )
+
+
+def write_radii(path: str | os.PathLike[str], table: dict[str, Any] | RadiiTable) -> Path:
+    """Write a radii file (columns in the DESIGN.md order, extra columns kept after them)."""
+    if isinstance(table, RadiiTable):
+        data: dict[str, Any] = {
+            "insert": table.insert,
+            "edge": table.edge,
+            "position": table.position,
+            "radius_um": table.radius_um,
+        }
+        if table.corner is not None:
+            data["corner"] = table.corner
+        if table.set is not None:
+            data["set"] = table.set
+    else:
+        data = dict(table)
+    order = [c.name for c in RADII_COLUMNS if c.name in data]
+    order += [k for k in data if k not in order]
+    return write_table(path, pd.DataFrame({k: list(data[k]) for k in order}))
+
+
+def read_forces(path: str | os.PathLike[str]) -> ForceTable:
+    """Read a ``material,edge_radius_um,h_mm,fc_n_per_mm,ft_n_per_mm`` file.
+
+    Raises
+    ------
+    InputError
+        Missing columns, non-numeric cells, radii outside 0.1-2000 µm, h not in (0, 5) mm
+        (µm given?), fewer than 3 rows.
+    """
+    what = "edge forces"
+    file = Path(path)
+    frame = read_table(file, FORCE_COLUMNS, what=what, min_rows=3)
+    radius = frame["edge_radius_um"].to_numpy(dtype=float)
+    _check_radius(radius, file=file, column="edge_radius_um", what=what)
+    h = frame["h_mm"].to_numpy(dtype=float)
+    bad = (h <= 0) | (h >= 5.0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        hint = "; the values look like µm, give mm (÷ 1000)" if h[i] >= 5.0 else ""
+        raise InputError(
+            f"{what} file {file}, row {i + 2}: h_mm = {h[i]:g} is not an uncut chip thickness "
+            f"between 0 and 5 mm{hint}"
+        )
+    return ForceTable(
+        material=np.asarray(frame["material"].astype(str).to_numpy(), dtype=str),
+        edge_radius_um=radius,
+        h_mm=h,
+        fc_n_per_mm=frame["fc_n_per_mm"].to_numpy(dtype=float),
+        ft_n_per_mm=frame["ft_n_per_mm"].to_numpy(dtype=float),
+        path=str(file),
+    )
+
+
+def write_forces(path: str | os.PathLike[str], table: dict[str, Any]) -> Path:
+    """Write a forces file from a mapping of the five columns."""
+    order = [c.name for c in FORCE_COLUMNS]
+    missing = [c for c in order if c not in table]
+    if missing:
+        raise InputError(f"forces table lacks the column(s) {', '.join(missing)}")
+    return write_table(path, pd.DataFrame({k: list(table[k]) for k in order}))

@@ -1,0 +1,424 @@
+"""Report sections for edge-radius statistics and forces (renders results; computes nothing new)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from honed.edge.forces import ForceAnalysis, ZoneSelectionStudy
+from honed.edge.variability import AlongEdge, AnovaRow, CornerModel, NestedAnova
+from honed.report.figures import figure_to_svg, new_figure
+from honed.report.html import Block, Figure, Pre, Section, Table, Text
+
+__all__ = [
+    "along_edge_blocks",
+    "comparison_section",
+    "corner_blocks",
+    "force_blocks",
+    "nested_blocks",
+    "zone_selection_blocks",
+]
+
+_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+
+
+def anova_table(rows: Sequence[AnovaRow], caption: str) -> Table:
+    """An ANOVA table with the error term of each F."""
+    return Table(
+        ["source", "df", "SS", "MS", "F", "p", "error term", "E[MS]"],
+        [[r.source, r.df, r.ss, r.ms, r.F, r.p, r.error_term, r.expected_ms] for r in rows],
+        caption=caption,
+        digits=4,
+    )
+
+
+def nested_blocks(results: Mapping[str, NestedAnova], *, title: str = "") -> list[Block]:
+    """ANOVA tables, variance components and insert means with bands, for each set."""
+    blocks: list[Block] = []
+    for name, res in results.items():
+        label = f"set {name}: " if name else ""
+        blocks.append(
+            anova_table(
+                res.rows,
+                f"{label}nested ANOVA ({res.method}); {res.n_obs} radii, {res.n_inserts} inserts",
+            )
+        )
+        comp_rows: list[list[Any]] = []
+        for method, comps in (("REML", res.components_reml), ("ANOVA", res.components_anova)):
+            for c in comps:
+                comp_rows.append(
+                    [
+                        method,
+                        c.source,
+                        c.variance_um2,
+                        c.stddev_um,
+                        c.lower_um2,
+                        c.upper_um2,
+                        c.df,
+                        c.percent,
+                    ]
+                )
+        blocks.append(
+            Table(
+                ["method", "component", "variance [µm²]", "σ [µm]", "lower", "upper", "df", "%"],
+                comp_rows,
+                caption=f"{label}variance components, {100 * res.confidence:g} % Satterthwaite "
+                "χ² intervals",
+                digits=4,
+            )
+        )
+        if res.measurement_percent is not None:
+            blocks.append(
+                Text(
+                    f"{label}measurement (repeat scans) contributes "
+                    f"{res.measurement_percent:.3g} % of the variance "
+                    f"({res.measurement_study_percent:.3g} % study variation, "
+                    f"{res.distinct_categories:.3g} distinct categories)."
+                )
+            )
+    if results:
+        blocks.append(Figure(_components_svg(results), "REML variance components (σ² stacked)"))
+        blocks.append(
+            Figure(
+                _insert_means_svg(results),
+                "Insert means with 95 % confidence intervals; dashed: nominal",
+            )
+        )
+    return blocks
+
+
+def _components_svg(results: Mapping[str, NestedAnova]) -> str:
+    fig, ax = new_figure(width=5.5, height=3.2)
+    names = list(results)
+    bottom = np.zeros(len(names))
+    sources = [c.source for c in next(iter(results.values())).components_reml]
+    for k, src in enumerate(sources):
+        vals = np.array(
+            [
+                next((c.variance_um2 for c in r.components_reml if c.source == src), 0.0)
+                for r in results.values()
+            ]
+        )
+        ax.bar(names, vals, bottom=bottom, label=src, color=_COLORS[k % len(_COLORS)])
+        bottom += vals
+    ax.set_ylabel("variance [µm²]")
+    ax.set_xlabel("set")
+    ax.legend(fontsize=8)
+    return figure_to_svg(fig)
+
+
+def _insert_means_svg(results: Mapping[str, NestedAnova]) -> str:
+    fig, axes = new_figure(ncols=len(results), width=2.4 * len(results) + 1, height=3.0)
+    axes = np.atleast_1d(axes)
+    for ax, (name, res) in zip(axes, results.items(), strict=True):
+        means = [m.mean_um for m in res.insert_means]
+        lo = [m.mean_um - m.lower_um for m in res.insert_means]
+        hi = [m.upper_um - m.mean_um for m in res.insert_means]
+        idx = np.arange(len(means))
+        ax.errorbar(idx, means, yerr=[lo, hi], fmt="o", capsize=3)
+        if res.nominal_um is not None:
+            ax.axhline(res.nominal_um, ls="--", color="k", lw=1)
+        ax.set_xticks(idx, [m.insert for m in res.insert_means], rotation=90, fontsize=7)
+        ax.set_title(f"set {name}" if name else "inserts")
+        ax.set_ylabel("radius [µm]")
+    return figure_to_svg(fig)
+
+
+def along_edge_blocks(results: Mapping[str, AlongEdge]) -> list[Block]:
+    """Per-edge and pooled parabola tables, the location ANOVA and the along-edge plot."""
+    blocks: list[Block] = []
+    for name, res in results.items():
+        label = f"set {name}: " if name else ""
+        rows = [
+            [e.edge, e.n, *e.coefficients, e.vertex_mm, e.r_squared, e.F, e.p, e.p_curvature]
+            for e in (*res.edges, res.pooled)
+        ]
+        blocks.append(
+            Table(
+                [
+                    "edge",
+                    "n",
+                    "b0 [µm]",
+                    "b1 [µm/mm]",
+                    "b2 [µm/mm²]",
+                    "vertex [mm]",
+                    "R²",
+                    "F",
+                    "p (location)",
+                    "p (curvature)",
+                ],
+                rows,
+                caption=f"{label}parabola r = b0 + b1 x + b2 x² per edge and pooled (one "
+                f"intercept per edge); a parabola on {res.edges[0].n} zones has R² = "
+                f"{res.expected_r_squared_no_trend:.2f} on average without any trend",
+                digits=4,
+            )
+        )
+        blocks.append(anova_table(res.anova, f"{label}ANOVA: insert, edge label, position"))
+    if results:
+        blocks.append(
+            Figure(_along_edge_svg(results), "Radius along the edge with the fitted parabolas")
+        )
+    return blocks
+
+
+def _along_edge_svg(results: Mapping[str, AlongEdge]) -> str:
+    fig, axes = new_figure(ncols=len(results), width=2.6 * len(results) + 1, height=3.2)
+    axes = np.atleast_1d(axes)
+    for ax, (name, res) in zip(axes, results.items(), strict=True):
+        for k, e in enumerate(res.edges):
+            color = _COLORS[k % len(_COLORS)]
+            x = np.asarray(e.positions_mm)
+            ax.plot(x, e.radii_um, "o", color=color, ms=4, label=e.edge)
+            grid = np.linspace(x.min(), x.max(), 60)
+            b0, b1, b2 = e.coefficients
+            ax.plot(grid, b0 + b1 * grid + b2 * grid**2, "-", color=color, lw=1)
+        ax.set_xlabel("position along the edge [mm]")
+        ax.set_ylabel("radius [µm]")
+        ax.set_title(f"set {name}" if name else "")
+        ax.legend(fontsize=6)
+    return figure_to_svg(fig)
+
+
+def corner_blocks(res: CornerModel) -> list[Block]:
+    """The corner GLM table."""
+    iv = res.insert_vs_corner
+    return [
+        anova_table(
+            res.rows,
+            f"corner study GLM (sequential SS, F against the residual), R² = {res.r_squared:.3f}",
+        ),
+        Text(
+            f"Insert tested against corner(insert) (inserts and corners random): F = {iv.F:.3g} "
+            f"on {iv.df:.0f} and {iv.error_df:.0f} df, p = {iv.p:.3g}."
+        ),
+    ]
+
+
+def force_blocks(res: ForceAnalysis) -> list[Block]:
+    """Force lines with bands, band separations, pooled models and predictions."""
+    blocks: list[Block] = [
+        Table(
+            [
+                "material",
+                "component",
+                "r [µm]",
+                "n",
+                "intercept [N/mm]",
+                "lower",
+                "upper",
+                "slope [N/mm²]",
+                "R²",
+            ],
+            [
+                [
+                    x.material,
+                    x.component,
+                    x.edge_radius_um,
+                    x.n,
+                    x.intercept,
+                    x.intercept_lower,
+                    x.intercept_upper,
+                    x.slope,
+                    x.r_squared,
+                ]
+                for x in res.lines
+            ],
+            caption=f"F = intercept + slope·h per material, component and radius; "
+            f"{100 * res.confidence:g} % intervals. Note: {res.intercept_note}.",
+            digits=4,
+        ),
+        Table(
+            [
+                "material",
+                "component",
+                "r low",
+                "r high",
+                "gap min",
+                "gap max",
+                "gap/width min",
+                "gap/width max",
+            ],
+            [
+                [
+                    s.material,
+                    s.component,
+                    s.radius_low_um,
+                    s.radius_high_um,
+                    s.gap_min,
+                    s.gap_max,
+                    s.ratio_min,
+                    s.ratio_max,
+                ]
+                for s in res.separations
+            ],
+            caption="Band separation: gap between the confidence bands [N/mm] and gap / mean "
+            "full band width, over the common range of h",
+            digits=3,
+        ),
+        Table(
+            ["material", "component", "β0", "β1 (h)", "β2 (r)", "β3 (h·r)", "s", "LoF F", "LoF p"],
+            [
+                [
+                    m.material,
+                    m.component,
+                    *m.coefficients.values(),
+                    m.residual_sd,
+                    m.lack_of_fit["F"],
+                    m.lack_of_fit["p"],
+                ]
+                for m in res.pooled
+            ],
+            caption="Pooled model F = β0 + β1 h + β2 r + β3 h·r and the lack-of-fit test of "
+            "linearity in r (— with two radii: not testable)",
+            digits=4,
+        ),
+    ]
+    if res.predictions:
+        blocks.append(
+            Table(
+                [
+                    "material",
+                    "component",
+                    "r [µm]",
+                    "u(r) [µm]",
+                    "h range [mm]",
+                    "mean at mid h",
+                    "± (CI)",
+                    "between bands of",
+                ],
+                [
+                    [
+                        p.material,
+                        p.component,
+                        p.radius_um,
+                        p.radius_stderr_um,
+                        f"{p.h_mm[0]:.3g}-{p.h_mm[-1]:.3g}",
+                        p.mean[len(p.mean) // 2],
+                        p.upper[len(p.mean) // 2] - p.mean[len(p.mean) // 2],
+                        "—"
+                        if p.bracket_um is None
+                        else f"{p.bracket_um[0]:g}/{p.bracket_um[1]:g} µm: "
+                        f"{'yes' if p.between_bands else 'no'}",
+                    ]
+                    for p in res.predictions
+                ],
+                caption="Prediction at an intermediate radius (radius uncertainty carried in)",
+                digits=4,
+            )
+        )
+    blocks.append(
+        Figure(
+            _forces_svg(res),
+            "Force per unit width vs h with 95 % confidence "
+            "bands (dashed: prediction at the intermediate radius)",
+        )
+    )
+    return blocks
+
+
+def _forces_svg(res: ForceAnalysis) -> str:
+    materials = list(dict.fromkeys(x.material for x in res.lines))
+    fig, axes = new_figure(
+        ncols=len(materials), nrows=2, width=2.8 * len(materials) + 1, height=5.4
+    )
+    axes = np.asarray(axes).reshape(2, len(materials))
+    for j, mat in enumerate(materials):
+        for i, comp in enumerate(("cutting", "thrust")):
+            ax = axes[i, j]
+            lines = [x for x in res.lines if x.material == mat and x.component == comp]
+            for k, line in enumerate(lines):
+                color = _COLORS[k % len(_COLORS)]
+                grid = np.linspace(line.h_min, line.h_max, 40)
+                mean, half = line.band(grid)
+                ax.plot(line.h_mm, line.force, "o", ms=3, color=color)
+                ax.plot(grid, mean, color=color, lw=1, label=f"{line.edge_radius_um:.1f} µm")
+                ax.fill_between(grid, mean - half, mean + half, color=color, alpha=0.25, lw=0)
+            for p in res.predictions:
+                if p.material == mat and p.component == comp:
+                    ax.plot(p.h_mm, p.mean, "k--", lw=1, label=f"{p.radius_um:g} µm (pred.)")
+            ax.set_title(f"{mat}, {comp}", fontsize=8)
+            ax.set_xlabel("h [mm]")
+            ax.set_ylabel("F [N/mm]")
+            ax.legend(fontsize=6)
+    return figure_to_svg(fig)
+
+
+def zone_selection_blocks(res: ZoneSelectionStudy) -> list[Block]:
+    """Fig. 4 simulated: table of R², slope, intercept per strategy and an example figure."""
+    table = Table(
+        [
+            "strategy",
+            "R² mean",
+            "slope mean",
+            "slope sd",
+            "slope bias",
+            "intercept mean",
+            "intercept sd",
+            "intercept bias",
+        ],
+        [
+            [
+                s.strategy,
+                s.r_squared_mean,
+                s.slope_mean,
+                s.slope_sd,
+                s.slope_bias,
+                s.intercept_mean,
+                s.intercept_sd,
+                s.intercept_bias,
+            ]
+            for s in res.strategies
+        ],
+        caption=f"{res.n_trials} simulated calibration series per strategy; truth: slope "
+        f"{res.true_slope:.4g} N/mm², intercept {res.true_intercept:.4g} N/mm at the centre "
+        f"radius {res.centre_radius_um:.4g} µm",
+        digits=4,
+    )
+    fig, ax = new_figure(width=5.5, height=3.4)
+    h_all = np.asarray(res.h_mm)
+    ax.plot(h_all, res.true_intercept + res.true_slope * h_all, "k-", lw=1, label="truth (centre)")
+    for k, (name, ex) in enumerate(res.example.items()):
+        h = np.asarray(ex["h_mm"])
+        f = np.asarray(ex["force"])
+        coef = np.polyfit(h, f, 1)
+        color = _COLORS[k % len(_COLORS)]
+        ax.plot(h, f, "o", ms=4, color=color, label=name)
+        ax.plot(h, np.polyval(coef, h), "--", lw=1, color=color)
+    ax.set_xlabel("h [mm]")
+    ax.set_ylabel("F [N/mm]")
+    ax.legend(fontsize=7)
+    return [table, Figure(figure_to_svg(fig), "One simulated calibration series per strategy")]
+
+
+def comparison_section(comparisons: Sequence[Any], *, title: str) -> Section:
+    """Paper-vs-ours table."""
+    rows = [
+        [
+            c.statement,
+            c.paper,
+            c.ours,
+            "—" if c.agrees is None else ("yes" if c.agrees else "no"),
+            c.note,
+        ]
+        for c in comparisons
+    ]
+    return Section(
+        title,
+        [
+            Table(
+                ["statement", "paper", "ours", "agrees", "note"],
+                rows,
+                caption="— : an input of the simulation, or a value that one realisation cannot "
+                "check (see docs/reproduction.md)",
+            )
+        ],
+        level=3,
+    )
+
+
+def summary_block(text: str) -> Pre:
+    """A result summary as preformatted text."""
+    return Pre(text)
