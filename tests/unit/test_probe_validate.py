@@ -115,3 +115,16 @@ def test_validation_errors():
         validate_calibration(m, body.artifact, t=[0, 0], a=A)
     with pytest.raises(InputError, match="method='pca' is not supported"):
         validate_calibration(m, body.artifact, t=T, a=A, methods=("pca",))
+
+
+def test_lambda_method_depends_on_the_origin_orthogonal_does_not():
+    from honed.geometry import fit_plane
+
+    pts, n = _grid([0.2, -0.3, 0.9], 5.0, noise=0.01, rng=3)
+    shift = np.array([300.0, -200.0, 100.0])
+    n_a, _ = fit_plane_lambda(pts)
+    n_b, _ = fit_plane_lambda(pts + shift)
+    o_a = fit_plane(pts, normal_hint=n).normal
+    o_b = fit_plane(pts + shift, normal_hint=n).normal
+    assert np.linalg.norm(n_a - n_b) > 1e-7
+    assert np.linalg.norm(o_a - o_b) < 1e-12
