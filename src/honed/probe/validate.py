@@ -12,10 +12,12 @@ angle between the normals (Eq. 26); ε_d = d_ideal − d_p (Eq. 27); ε_r, the r
 d_p − n_p · P_i over the facet's points (Eq. 28).
 
 Where the λ method fails: it cannot represent a plane through the CMM origin (d = 0 makes λ
-infinite and Z rank deficient), and it always returns d > 0, so the sign of its normal is set by
-which side of the plane the origin lies, not by the material; as |d| shrinks towards the noise
-level that side, and so the normal, becomes random.  It also minimizes Σ(n · x − d)² / d², an
-algebraic error whose optimum depends on where the CMM origin is.  The orthogonal fit has none of
+infinite and Z rank deficient); near the origin its offset scatters far more than the orthogonal
+fit's (over 100 times for a plane 0.1 µm from the origin measured with 2 µm noise); and it always
+returns d > 0, so the sign of its normal is set by which side of the plane the origin lies, not by
+the material -- as |d| shrinks towards the noise level that side, and so the normal, becomes
+random.  It also minimizes Σ(n · x − d)² / d², an algebraic error whose optimum depends on where
+the CMM origin is.  The orthogonal fit has none of
 these problems and is the default everywhere else in honed.
 
 References
