@@ -79,3 +79,15 @@ def test_format_value() -> None:
     assert format_value(3) == "3"
     assert format_value(0.000123456789, 3) == "0.000123"
     assert format_value("x") == "x"
+
+
+def test_written_files_are_readable_by_others(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        path = write_report(tmp_path / "r.html", "T", [Section("S", [Text("t")])])
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644

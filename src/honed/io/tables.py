@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import difflib
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from honed.errors import InputError
+from honed.io.atomic import atomic_path
 
 __all__ = ["Column", "read_table", "write_table"]
 
@@ -164,13 +164,6 @@ def write_table(
     """Write a CSV file atomically (temporary name, then rename)."""
     frame = data if isinstance(data, pd.DataFrame) else pd.DataFrame(dict(data))
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    try:
+    with atomic_path(target) as tmp:
         frame.to_csv(tmp, index=False, float_format=float_format)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return target
