@@ -95,6 +95,9 @@ def test_standard_errors_match_the_scatter_over_simulations():
         z.append((h - np.concatenate([A_TRUE, T_TRUE])) / stderr)
     zs = np.array(z)
     np.testing.assert_allclose(zs.std(axis=0), 1.0, rtol=0, atol=PROBE_ZSCORE_STD_ATOL)
+    # 95 % intervals (Student t, 42 dof): binomial 3-sigma band for 300 trials is ±0.038.
+    coverage = np.mean(np.abs(zs) <= 2.018, axis=0)
+    assert np.all((coverage > 0.95 - 0.038) & (coverage < 0.95 + 0.038)), coverage
 
 
 def test_result_fields_and_paper_gram_matrix():
