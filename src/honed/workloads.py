@@ -144,47 +144,48 @@ def _plain_numeric_xz(path: Path) -> tuple[Any, Any] | None:
 
 
 def _read_profile(path: Path, *, units: str) -> Any:
+    """One file: a Profile, or a Surface for an areal scan (X3P, instrument formats)."""
     from honed.edge.profile import make_profile
 
-    fast = _plain_numeric_xz(path)
+    fast = _plain_numeric_xz(path) if path.suffix.lower() == ".csv" else None
     if fast is not None:
-        return make_profile(fast[0], fast[1], units=units, source=path.name)
-    from honed.io import Column, read_table
-
-    frame = read_table(
-        path,
-        [Column("x", unit=units), Column("z", "float_or_empty", unit=units)],
-        what="edge profile",
-        min_rows=3,
-    )
-    return make_profile(frame["x"].to_numpy(), frame["z"].to_numpy(), units=units, source=path.name)
-
-
-def _read_profile_any(path: Path, *, units: str) -> Any:
-    """An edge profile from CSV (x,z) or X3P (when :mod:`honed.io.x3p` is available)."""
-    if path.suffix.lower() == ".x3p":
         try:
-            x3p = importlib.import_module("honed.io.x3p")
-        except ImportError:
-            raise InputError(
-                f"{path}: reading X3P files needs honed.io.x3p, which this installation lacks; "
-                f"export the profile as CSV (x,z)"
-            ) from None
-        reader = getattr(x3p, "read_profile", None) or getattr(x3p, "read_x3p_profile", None)
-        if reader is None:
-            raise InputError(f"{path}: honed.io.x3p has no profile reader; export it as CSV")
-        return reader(path)
-    return _read_profile(path, units=units)
+            return make_profile(fast[0], fast[1], units=units, source=path.name)
+        except InputError as exc:
+            raise InputError(f"edge profile file {path}: {exc}") from None
+    try:
+        profiles = importlib.import_module("honed.io.profiles")
+    except ImportError:  # pragma: no cover - honed.io.profiles is part of the edge area
+        from honed.io import Column, read_table
+
+        frame = read_table(
+            path, [Column("x"), Column("z", "float_or_empty")], what="edge profile", min_rows=1
+        )
+        return make_profile(
+            frame["x"].to_numpy(), frame["z"].to_numpy(), units=units, source=path.name
+        )
+    return profiles.read_profile_file(path, units=units)
 
 
-def _radius_record(path: Path, result: Any) -> dict[str, Any]:
+def _profiles_of(path: Path, *, units: str, positions_um: Sequence[float]) -> list[tuple[str, Any]]:
+    """(record name, Profile) for a file: one for a profile, one per position for a scan."""
+    from honed.edge.profile import Profile, Surface, extract_edge_profiles
+
+    data = _read_profile(path, units=units)
+    if not isinstance(data, Surface):
+        return [(str(path), data)]
+    cuts = extract_edge_profiles(data, positions_um=list(positions_um))
+    return [
+        (f"{path}@{pos:g}um", Profile(x=cut.x, z=cut.z, source=f"{path.name} at {pos:g} µm"))
+        for pos, cut in zip(positions_um, cuts, strict=True)
+    ]
+
+
+def _radius_record(name: str, result: Any) -> dict[str, Any]:
     values = result.to_dict()
-    record: dict[str, Any] = {"file": str(path)}
-    record.update({name: values.get(name) for name in EDGE_RADIUS_FIELDS})
-    record["units"] = values.get(
-        "units",
-        {"radius_um": "um", "wedge_angle_deg": "deg", "fit_rms_um": "um", "k_factor": "1"},
-    )
+    record: dict[str, Any] = {"file": name}
+    record.update({field: values.get(field) for field in EDGE_RADIUS_FIELDS})
+    record["units"] = values.get("units", {"length": "um", "angle": "deg", "k_factor": "1"})
     return record
 
 
@@ -195,33 +196,42 @@ def edge_radius_records(
     method: str = "global",
     residual: str = "vertical",
     rake_side: str = "left",
-) -> list[dict[str, Any] | BaseException]:
-    """Read and measure a batch of profile files; one record (or exception) per file.
+    positions_um: Sequence[float] = (0.0,),
+) -> list[Any]:
+    """Read and measure a batch of profile files; per file a record, a list or an exception.
 
+    A profile file gives one record (the ``honed edge radius`` JSON object: ``file`` and the
+    DESIGN.md keys); an areal scan gives a list, one record per position along the edge
+    (``file`` is ``PATH@POSum``); a file that cannot be read or measured gives its exception.
     The readable profiles are fitted together (:func:`honed.edge.radius.measure_edge_radii`,
     vectorized); when that fails because one profile has no edge, the batch is refitted file
     by file so only the bad file fails.  Warnings go into each record's ``warnings``.
     """
-    from honed.edge.radius import measure_edge_radii, measure_edge_radius
+    from honed.edge.radius import measure_edge_radii
 
-    out: list[dict[str, Any] | BaseException | None] = [None] * len(paths)
-    profiles: list[tuple[int, Any]] = []
+    out: list[Any] = [None] * len(paths)
+    named: list[tuple[int, list[tuple[str, Any]]]] = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HonedWarning)
         for i, path in enumerate(paths):
             try:
-                profiles.append((i, _read_profile_any(Path(path), units=units)))
+                named.append((i, _profiles_of(Path(path), units=units, positions_um=positions_um)))
             except Exception as exc:
                 out[i] = exc
         options: dict[str, Any] = {"method": method, "residual": residual, "rake_side": rake_side}
+        flat = [profile for _, cuts in named for _, profile in cuts]
         try:
-            fitted = measure_edge_radii([p for _, p in profiles], **options)
-            for (i, _), result in zip(profiles, fitted, strict=True):
-                out[i] = _radius_record(Path(paths[i]), result)
-        except Exception:  # one profile spoilt the vectorized fit: refit one by one
-            for i, profile in profiles:
+            fitted = iter(measure_edge_radii(flat, **options))
+            for i, cuts in named:
+                out[i] = [_radius_record(name, next(fitted)) for name, _ in cuts]
+        except Exception:  # one profile spoilt the vectorized fit: refit file by file
+            for i, cuts in named:
                 try:
-                    out[i] = _radius_record(Path(paths[i]), measure_edge_radius(profile, **options))
+                    results = measure_edge_radii([p for _, p in cuts], **options)
+                    out[i] = [_radius_record(n, r) for (n, _), r in zip(cuts, results, strict=True)]
                 except Exception as exc:
                     out[i] = exc
+    for i, value in enumerate(out):
+        if isinstance(value, list) and len(value) == 1 and str(paths[i]) == value[0]["file"]:
+            out[i] = value[0]
     return [r if r is not None else HonedError("not measured") for r in out]

@@ -144,3 +144,26 @@ def test_units_and_x3p_messages(tmp_path: Path) -> None:
     x3p.write_bytes(b"PK")
     (record,) = edge_radius_records([x3p])
     assert isinstance(record, Exception) and "scan.x3p" in str(record)
+
+
+def test_areal_scans_give_one_record_per_position_and_resume(tmp_path: Path) -> None:
+    from honed.edge.profile import make_surface
+    from honed.io.x3p import write_x3p
+
+    profile, _ = synthesize_edge_profile(radius_um=30.0, noise_um=0.05, rng=1)
+    rng = np.random.default_rng(0)
+    heights = np.tile(profile.z, (21, 1)) + rng.normal(0.0, 0.02, (21, profile.n_points))
+    step = float(profile.x[1] - profile.x[0])
+    scan = tmp_path / "scan.x3p"
+    write_x3p(scan, make_surface(heights, dx=step, dy=5.0, x0=float(profile.x[0])))
+    single = tmp_path / "single.x3p"
+    write_x3p(single, profile)
+    out = tmp_path / "radii.jsonl"
+    summary = edge_radius_batch([scan, single], positions_um=(-20.0, 20.0), out=out)
+    names = [r["file"] for r in summary.records]
+    assert names == [f"{scan}@-20um", f"{scan}@20um", str(single)]
+    for record in summary.records:
+        # the scan is the profile repeated along the edge with 0.02 µm extra noise
+        assert record["radius_um"] == pytest.approx(30.0, abs=0.5)
+    again = edge_radius_batch([scan, single], positions_um=(-20.0, 20.0), out=out)
+    assert again.skipped == 2 and again.computed == 0

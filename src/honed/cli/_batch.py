@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import glob
 import os
+import re
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ __all__ = [
 #: Profile file suffixes picked from a folder.
 PROFILE_SUFFIXES = (".csv", ".x3p")
 _GLOB_CHARS = set("*?[")
+_AT_POSITION = re.compile(r"@[-+0-9.eE]+um$")
 #: Files per task and per vectorized fit (see run_file_batch).
 FILES_PER_TASK = 64
 
@@ -176,12 +178,13 @@ def run_file_batch(
 
         stream = open_result_stream(out, key="file", columns=list(columns), resume=resume)
     try:
-        done = stream.done if stream is not None else set()
+        # an areal scan's records are named PATH@POSum: the file is done when they are
+        done = {_AT_POSITION.sub("", key) for key in stream.done} if stream is not None else set()
         todo = [f for f in files if str(f) not in done]
         summary = BatchSummary(
             total=len(files), skipped=len(files) - len(todo), computed=0, out=out
         )
-        found: dict[int, dict[str, Any]] = {}
+        found: dict[int, Any] = {}
         if progress is not None and summary.skipped:
             progress(summary.skipped)
         for index, value in iter_items(
@@ -196,13 +199,19 @@ def run_file_batch(
             if isinstance(value, ItemFailure):
                 record: dict[str, Any] = {"file": str(value.item), "error": value.error}
                 summary.failures.append(value)
-            else:
-                record = value
-                summary.computed += 1
-                found[index] = record
-            if stream is not None:
-                stream.write(record)
-        summary.records = [found[i] for i in sorted(found)]
+                if stream is not None:
+                    stream.write(record)
+                continue
+            summary.computed += 1
+            found[index] = value
+            for record in value if isinstance(value, list) else [value]:
+                if stream is not None:
+                    stream.write(record)
+        summary.records = [
+            r
+            for i in sorted(found)
+            for r in (found[i] if isinstance(found[i], list) else [found[i]])
+        ]
         position = {str(f): i for i, f in enumerate(todo)}
         summary.failures.sort(key=lambda f: position.get(str(f.item), 0))
     except KeyboardInterrupt:
@@ -223,6 +232,7 @@ def edge_radius_batch(
     method: str = "global",
     residual: str = "vertical",
     rake_side: str = "left",
+    positions_um: Sequence[float] = (0.0,),
     out: Path | None = None,
     scheduler: Any = None,
     progress: Callable[[int], None] | None = None,
@@ -233,6 +243,11 @@ def edge_radius_batch(
     check_choice(units, ("um", "mm"), name="units")
     files = expand_inputs(inputs)
     func = partial(
-        edge_radius_records, units=units, method=method, residual=residual, rake_side=rake_side
+        edge_radius_records,
+        units=units,
+        method=method,
+        residual=residual,
+        rake_side=rake_side,
+        positions_um=tuple(positions_um),
     )
     return run_file_batch(func, files, out=out, scheduler=scheduler, progress=progress)
