@@ -305,8 +305,30 @@ def demo_sections(out_dir: Path) -> list[Section]:
         "honed edge variability edge/radii_corner.csv; honed edge forces edge/forces.csv "
         "--predict-radius 75.6."
     )
+    # One of the study's profiles, as the chain saw it: the first set-A edge-centre scan.
+    from honed.edge.radius import measure_edge_radius
+    from honed.edge.study import PROFILE_NOISE_UM, WEDGE_ANGLE_DEG
+    from honed.edge.synthetic import synthesize_edge_profile
+    from honed.report.edge_radius import edge_radius_figure
+
+    profile, _truth = synthesize_edge_profile(
+        radius_um=float(study.centre["true_radius_um"][0]),
+        wedge_angle_deg=WEDGE_ANGLE_DEG,
+        noise_um=PROFILE_NOISE_UM,
+        rng=0,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HonedWarning)
+        fitted = measure_edge_radius(profile)
+    example: list[Any] = [
+        Text(
+            f"A set-A edge-centre profile (true radius {study.centre['true_radius_um'][0]:.2f} "
+            f"µm, measured {fitted.radius_um:.2f} ± {fitted.radius_stderr_um:.2f} µm)."
+        ),
+        edge_radius_figure(profile, fitted),
+    ]
     return [
-        Section("Edge radius variability and forces (Schimmel et al.)", [intro]),
+        Section("Edge radius variability and forces (Schimmel et al.)", [intro, *example]),
         comparison_section(result.comparisons, title="Paper vs ours"),
         Section(
             "Edge-centre radii: nested ANOVA, variance components, insert means",
