@@ -6,13 +6,31 @@ laser-probe calibration on a CMM (Smith & Zheng), machining-parameter optimizati
 """
 
 from honed.errors import DegenerateError, HonedError, HonedWarning, InputError
+from honed.geometry import (
+    CircleFit,
+    LineFit,
+    PlaneFit,
+    SphereFit,
+    fit_circle,
+    fit_line,
+    fit_plane,
+    fit_sphere,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CircleFit",
     "DegenerateError",
     "HonedError",
     "HonedWarning",
     "InputError",
+    "LineFit",
+    "PlaneFit",
+    "SphereFit",
     "__version__",
+    "fit_circle",
+    "fit_line",
+    "fit_plane",
+    "fit_sphere",
 ]
