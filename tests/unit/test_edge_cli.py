@@ -192,3 +192,13 @@ def test_demo_sections_write_the_data_and_reproduce(tmp_path: Path) -> None:
     assert sections[1].title == "Paper vs ours"
     # The written files go back through the command line.
     assert main(["edge", "variability", str(tmp_path / "edge" / "radii_corner.csv"), "--json"]) == 0
+
+
+def test_reproduce_prints_the_comparison(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["edge", "reproduce", "--markdown"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("| statement | paper | ours | agrees | note |")
+    assert "22 µm (nine inserts)" in out
+    assert main(["edge", "reproduce", "--json", "--seed", "7"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["seed"] == 7 and data["units"]["radius"] == "um" and data["comparisons"]

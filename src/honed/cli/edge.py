@@ -269,6 +269,57 @@ def forces(
     )
 
 
+@app.command("reproduce")
+def reproduce(
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulated study.")] = 2000,
+    markdown: Annotated[
+        bool, typer.Option("--markdown", help="Print the comparison as a Markdown table.")
+    ] = False,
+    json_output: JsonOption = False,
+    report: ReportOption = None,
+) -> None:
+    """Simulate the Schimmel et al. study from profiles and compare with the paper's figures."""
+    from honed.edge.study import analyze_schimmel_study, simulate_schimmel_study
+
+    study = simulate_schimmel_study(rng=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HonedWarning)
+        result = analyze_schimmel_study(study)
+    rows = result.comparisons
+    if markdown:
+        lines = ["| statement | paper | ours | agrees | note |", "|---|---|---|---|---|"]
+        for c in rows:
+            mark = "—" if c.agrees is None else ("yes" if c.agrees else "no")
+            cells = [c.statement, c.paper, c.ours, mark, c.note]
+            lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
+        text = "\n".join(lines)
+    else:
+        text = "\n".join(
+            f"{c.statement}: paper {c.paper}; ours {c.ours}"
+            + ("" if c.agrees is None else f" [{'agrees' if c.agrees else 'differs'}]")
+            for c in rows
+        )
+
+    def sections() -> list[Section]:
+        from honed.report.edge import comparison_section
+
+        return [comparison_section(rows, title=f"Schimmel et al. reproduced (seed {seed})")]
+
+    emit(
+        {
+            "seed": seed,
+            "n_profiles": study.n_profiles,
+            "comparisons": [c.to_dict() for c in rows],
+            "units": {"radius": "um", "force": "N/mm"},
+        },
+        text=text,
+        json_output=json_output,
+        report=report,
+        report_title="honed edge reproduce",
+        sections=sections,
+    )
+
+
 def demo_sections(out_dir: Path) -> list[Section]:
     """Simulate the Schimmel et al. study from profiles, analyze it, compare with the paper."""
     from honed.edge.study import analyze_schimmel_study, simulate_schimmel_study

@@ -764,13 +764,21 @@ def _compare(
         "on the force noise and number of tests, which the paper does not give",
     )
     preds = [p for p in forces.predictions if p.bracket_um == (ra, rb)]
-    add(
-        "prediction at 75.6 µm lies between the bands of sets A and B",
-        "well between",
-        f"{sum(bool(p.between_bands) for p in preds)} of {len(preds)} (material, component)",
-        bool(preds and all(p.between_bands for p in preds)),
-        "pooled linear-in-r model with the radius uncertainty carried in",
-    )
+    for comp in ("thrust", "cutting"):
+        sel = [p for p in preds if p.component == comp]
+        add(
+            f"prediction at 75.6 µm lies between the {comp}-force bands of sets A and B",
+            "well between",
+            f"{sum(bool(p.between_bands) for p in sel)} of {len(sel)} materials",
+            bool(sel and all(p.between_bands for p in sel)),
+            "pooled linear-in-r model, radius uncertainty carried in"
+            + (
+                "; the cutting-force bands of A and B themselves overlap at some h, so nothing "
+                "can lie between them"
+                if comp == "cutting"
+                else ""
+            ),
+        )
     ctl, ran, non = (zone.strategy(s) for s in ("controlled", "randomized", "non-randomized"))
     add(
         "Fig. 4: randomized and non-randomized zones give lower R² and wrong slope/intercept",
@@ -784,7 +792,9 @@ def _compare(
             and abs(ran.intercept_bias) > abs(ctl.intercept_bias)
             and abs(non.slope_bias) > abs(ctl.slope_bias)
         ),
-        "controlled / randomized / non-randomized (centre outwards as h grows)",
+        "controlled / randomized / non-randomized (centre outwards as h grows); R² moves "
+        "only in the 4th decimal because K·Δh ≫ P·Δr, the intercept (ploughing) carries the "
+        "error",
     )
     hr = [h / (r / 1000) for h in H_MM for r in (ra, rb)]
     add(
