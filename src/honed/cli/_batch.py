@@ -251,3 +251,70 @@ def edge_radius_batch(
         positions_um=tuple(positions_um),
     )
     return run_file_batch(func, files, out=out, scheduler=scheduler, progress=progress)
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    """A number for the text table; ``-`` where the JSON has null (NaN)."""
+    width = "".join(c for c in spec.split(".")[0] if c.isdigit())
+    return format("-", f">{width}") if value is None else format(value, spec)
+
+
+def edge_radius_command(
+    inputs: Sequence[str],
+    *,
+    units: str,
+    method: str,
+    residual: str,
+    rake_side: str,
+    positions_um: Sequence[float],
+    out: Path | None,
+    scheduler: str | None,
+    json_output: bool,
+    report: Path | None,
+    quiet: bool,
+) -> None:
+    """``honed edge radius ... --out FILE | --scheduler ADDR``: the streamed batch.
+
+    Prints the records (``--json``: the DESIGN.md array, failed files as
+    ``{"file", "error"}`` objects) or a summary, and exits 1 when any file failed -- after
+    every other file has been measured and written.
+    """
+    from honed.cli._common import emit, progress_callback
+
+    if report is not None:
+        raise InputError(
+            "--report is not available with --out/--scheduler (a batch can hold thousands of "
+            "files); run the report on a few files without --out/--scheduler"
+        )
+    files = expand_inputs(inputs)
+    with progress_callback(total=len(files), description="edge radius", quiet=quiet) as advance:
+        summary = edge_radius_batch(
+            files,
+            units=units,
+            method=method,
+            residual=residual,
+            rake_side=rake_side,
+            positions_um=positions_um,
+            out=out,
+            scheduler=scheduler,
+            progress=advance,
+        )
+    records: list[dict[str, Any]] = list(summary.records)
+    records += [{"file": str(f.item), "error": f.error} for f in summary.failures]
+    lines = [f"{'file':<40} {'r [µm]':>10} {'± [µm]':>8} {'β [°]':>7} {'K':>6}  conv"]
+    for r in summary.records:
+        name = r["file"] if len(r["file"]) <= 40 else "…" + r["file"][-39:]
+        lines.append(
+            f"{name:<40} {_fmt(r['radius_um'], '>10.3f')} {_fmt(r['radius_stderr_um'], '>8.3f')} "
+            f"{_fmt(r['wedge_angle_deg'], '>7.2f')} {_fmt(r['k_factor'], '>6.3f')}  "
+            f"{'yes' if r['converged'] else 'NO'}"
+        )
+    lines.append(summary.text())
+    emit(records, text="\n".join(lines), json_output=json_output)
+    if summary.failures:
+        first = summary.failures[0]
+        where = f"; every result is in {out}" if out is not None else ""
+        raise InputError(
+            f"{len(summary.failures)} of {summary.total} file(s) failed, the first "
+            f"{first.item}: {first.error}{where}"
+        )

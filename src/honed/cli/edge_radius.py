@@ -12,7 +12,14 @@ from typing import Annotated, Any
 
 import typer
 
-from honed.cli._common import JsonOption, QuietOption, ReportOption, emit, progress
+from honed.cli._common import (
+    JsonOption,
+    QuietOption,
+    ReportOption,
+    SchedulerOption,
+    emit,
+    progress,
+)
 from honed.errors import HonedWarning, InputError
 
 __all__ = ["radius", "radius_records"]
@@ -139,11 +146,38 @@ def radius(
             "where cross-sections are cut.",
         ),
     ] = "0",
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            metavar="FILE.jsonl|FILE.csv",
+            help="Write each file's result to this JSON Lines or CSV file as soon as it is "
+            "measured; a crash or Ctrl-C keeps what is done and a rerun skips those files.",
+        ),
+    ] = None,
+    scheduler: SchedulerOption = None,
     json_output: JsonOption = False,
     report: ReportOption = None,
     quiet: QuietOption = False,
 ) -> None:
     """Hone radius, wedge angle and form factors (Sγ, Sα, K, Δr) of each profile."""
+    if out is not None or scheduler is not None:  # streamed batch on honed.parallel
+        from honed.cli._batch import edge_radius_command
+
+        edge_radius_command(
+            profiles,
+            units=units.value,
+            method=method.value,
+            residual=residual.value,
+            rake_side=rake_side.value,
+            positions_um=_parse_positions(positions),
+            out=out,
+            scheduler=scheduler,
+            json_output=json_output,
+            report=report,
+            quiet=quiet,
+        )
+        return
     from honed.cli._batch import expand_inputs
     from honed.edge.profile import Profile, Surface, extract_edge_profiles
     from honed.edge.radius import measure_edge_radii
