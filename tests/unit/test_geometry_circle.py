@@ -264,3 +264,11 @@ def test_non_convergence_warns_and_is_recorded(monkeypatch):
         fit = fit_circle(_arc())
     assert not fit.converged and "did not converge" in fit.warnings[0]
     assert "NOT converged" in fit.summary()
+
+
+def test_non_finite_algebraic_start_is_degenerate(monkeypatch):
+    monkeypatch.setattr(
+        circle_module, "_algebraic", lambda x, y, method: (np.array([np.nan, 0.0]), 1.0)
+    )
+    with pytest.raises(DegenerateError, match="found no finite circle"):
+        fit_circle(_arc())
