@@ -36,8 +36,8 @@ from honed.edge.radius import measure_edge_radii
 from honed.edge.synthetic import synthesize_edge_profile
 from honed.errors import HonedWarning
 from honed.parallel import open_scheduler
-from honed.probe.uncertainty import plan_monte_carlo
-from honed.workloads import edge_radius_records, run_probe_monte_carlo
+from honed.probe.uncertainty import plan_monte_carlo, run_monte_carlo
+from honed.workloads import edge_radius_records
 
 TRIALS = int(os.environ.get("HONED_BENCH_TRIALS", 1_000_000))
 PROFILES = int(os.environ.get("HONED_BENCH_PROFILES", 10_000))
@@ -112,14 +112,12 @@ def main() -> None:
             if scheduler is not None:
                 startup[scheduler] = time.perf_counter() - start
                 # warm the workers (imports) before timing
-                run_probe_monte_carlo(plan, trials=20_000, seed=0, scheduler=executor)
+                run_monte_carlo(plan, trials=20_000, seed=0, scheduler=executor)
                 run_file_batch(partial(edge_radius_records), files[:8], scheduler=executor)
             best = np.inf
             for _ in range(2):
                 seconds, result = _timed(
-                    lambda ex=executor: run_probe_monte_carlo(
-                        plan, trials=TRIALS, seed=3, scheduler=ex
-                    )
+                    lambda ex=executor: run_monte_carlo(plan, trials=TRIALS, seed=3, scheduler=ex)
                 )
                 best = min(best, seconds)
             mc[scheduler] = best

@@ -4,17 +4,13 @@ Each function here wraps one module's unit of work (a pure function of its input
 :class:`numpy.random.SeedSequence`) so that it runs in process or on a Dask cluster with the
 same result:
 
-- :func:`run_probe_monte_carlo` -- the Monte Carlo of a PLT probe calibration
-  (:func:`honed.probe.uncertainty.simulate_trials` over the block grid of
-  :func:`honed.probe.uncertainty.plan_chunks`), bit-for-bit equal to
-  :func:`honed.probe.uncertainty.run_monte_carlo` for the same seed and chunk size.
 
 - :func:`edge_radius_records` -- read and measure a batch of edge-profile files, one record or
   exception per file (the batched unit of ``honed edge radius`` over folders; streaming,
   resume and the file lists are in :mod:`honed.cli._batch`).
 
-Desirability robustness takes ``scheduler=`` directly
-(:func:`honed.doe.robustness.evaluate_robustness`).  This module is light to import (the
+The probe Monte Carlo (:func:`honed.probe.uncertainty.run_monte_carlo`) and desirability
+robustness (:func:`honed.doe.robustness.evaluate_robustness`) take ``scheduler=`` directly.  This module is light to import (the
 workers of a Dask cluster import it), so it loads the science and file modules lazily.
 """
 
@@ -22,15 +18,13 @@ from __future__ import annotations
 
 import importlib
 import warnings
-from collections.abc import Callable, Sequence
-from functools import partial
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from honed.errors import HonedError, HonedWarning, InputError
-from honed.parallel import map_chunks, stack_chunks
 
-__all__ = ["EDGE_RADIUS_FIELDS", "edge_radius_records", "run_probe_monte_carlo"]
+__all__ = ["EDGE_RADIUS_FIELDS", "edge_radius_records"]
 
 #: Per-file fields of ``honed edge radius`` (DESIGN.md "JSON keys"), in CSV column order.
 EDGE_RADIUS_FIELDS = (
@@ -46,69 +40,6 @@ EDGE_RADIUS_FIELDS = (
     "converged",
     "warnings",
 )
-
-
-def run_probe_monte_carlo(
-    plan: Any,
-    *,
-    trials: int = 100_000,
-    seed: int | None = None,
-    chunk_size: int = 50_000,
-    coverage: float = 0.95,
-    scheduler: Any = None,
-    progress: Callable[[int], None] | None = None,
-) -> Any:
-    """Run the probe-calibration Monte Carlo of ``plan`` on :mod:`honed.parallel`.
-
-    Parameters
-    ----------
-    plan : honed.probe.uncertainty.MonteCarloPlan
-        From :func:`honed.probe.uncertainty.plan_monte_carlo`.
-    trials : int
-        Number of trials M (≥ 2).
-    seed : int, optional
-        Root seed; with ``chunk_size`` it fixes the result on any scheduler.
-    chunk_size : int
-        Trials per seeded block (the logical grid; about 1 kB of memory per trial).
-    coverage : float
-        Coverage probability of the reported interval.
-    scheduler : str, Executor or None
-        ``None`` in process; ``"local:N"`` or ``"tcp://HOST:PORT"`` on Dask.
-    progress : callable, optional
-        Called with the number of trials finished per task.
-
-    Returns
-    -------
-    honed.probe.uncertainty.MonteCarloResult
-
-    Raises
-    ------
-    InputError
-        Fewer than 2 trials, a coverage outside (0, 1), or a scheduler problem.
-    """
-    from honed.probe.uncertainty import simulate_trials, summarize_trials
-
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 2:
-        raise InputError(f"trials must be at least 2; got {trials!r}")
-    if not 0.0 < coverage < 1.0:
-        raise InputError(f"coverage must be between 0 and 1; got {coverage!r}")
-    samples = stack_chunks(
-        map_chunks(
-            partial(simulate_trials, plan),
-            trials,
-            block_size=chunk_size,
-            seed=seed,
-            scheduler=scheduler,
-            progress=progress,
-        )
-    )
-    return summarize_trials(
-        samples,
-        method=plan.method,
-        coverage=coverage,
-        deviates_per_trial=plan.deviates_per_trial,
-        seed=seed,
-    )
 
 
 def _plain_numeric_xz(path: Path) -> tuple[Any, Any] | None:

@@ -170,10 +170,9 @@ def test_edge_radius_file_batch_on_the_cluster_equals_in_process(
     assert "edge_03.csv" in there.failures[0].error
 
 
-def test_probe_monte_carlo_on_the_cluster_equals_run_monte_carlo(address: str) -> None:
+def test_probe_monte_carlo_on_the_cluster_equals_in_process(address: str) -> None:
     from honed.probe.simulate import simulate_experiment
     from honed.probe.uncertainty import plan_monte_carlo, run_monte_carlo
-    from honed.workloads import run_probe_monte_carlo
 
     experiment = simulate_experiment(seed=0)
     plan = plan_monte_carlo(
@@ -182,12 +181,10 @@ def test_probe_monte_carlo_on_the_cluster_equals_run_monte_carlo(address: str) -
         sigma_gamma=2e-3,
         sigma_quill=1e-3,
     )
-    reference = run_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000)
-    here = run_probe_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000)
-    there = run_probe_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000, scheduler=address)
-    assert here.samples.tobytes() == reference.samples.tobytes()
-    assert there.samples.tobytes() == reference.samples.tobytes()
-    assert there.to_dict() == reference.to_dict()
+    here = run_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000)
+    there = run_monte_carlo(plan, trials=30_000, seed=5, chunk_size=4000, scheduler=address)
+    assert there.samples.tobytes() == here.samples.tobytes()
+    assert there.to_dict() == here.to_dict()
 
 
 def test_desirability_robustness_on_the_cluster_equals_in_process(address: str) -> None:

@@ -1,4 +1,4 @@
-"""honed.workloads: probe Monte Carlo on the parallel layer and the edge-profile file reader."""
+"""honed.workloads: the edge-profile file reader of the batch (fast path and fallback)."""
 
 from __future__ import annotations
 
@@ -9,36 +9,7 @@ import pytest
 
 from honed.errors import InputError
 from honed.io import Column, read_table
-from honed.probe.simulate import simulate_experiment
-from honed.probe.uncertainty import plan_monte_carlo, run_monte_carlo
-from honed.workloads import _plain_numeric_xz, _read_profile, run_probe_monte_carlo
-
-
-@pytest.fixture(scope="module")
-def plan() -> object:
-    experiment = simulate_experiment(seed=1)
-    return plan_monte_carlo(
-        experiment.measurements_calibration,
-        experiment.localization_calibration.artifact,
-        sigma_gamma=2e-3,
-        sigma_quill=5e-4,
-    )
-
-
-def test_probe_monte_carlo_equals_run_monte_carlo(plan: object) -> None:
-    reference = run_monte_carlo(plan, trials=12_345, seed=9, chunk_size=1000)  # type: ignore[arg-type]
-    done: list[int] = []
-    ours = run_probe_monte_carlo(plan, trials=12_345, seed=9, chunk_size=1000, progress=done.append)
-    assert ours.samples.tobytes() == reference.samples.tobytes()
-    assert ours.to_dict() == reference.to_dict()
-    assert sum(done) == 12_345
-
-
-def test_probe_monte_carlo_errors(plan: object) -> None:
-    with pytest.raises(InputError, match="trials must be at least 2; got 1"):
-        run_probe_monte_carlo(plan, trials=1)
-    with pytest.raises(InputError, match="coverage must be between 0 and 1; got 1.5"):
-        run_probe_monte_carlo(plan, trials=10, coverage=1.5)
+from honed.workloads import _plain_numeric_xz, _read_profile
 
 
 def test_fast_reader_gives_read_table_numbers(tmp_path: Path) -> None:
