@@ -773,8 +773,8 @@ def _compare(
             bool(sel and all(p.between_bands for p in sel)),
             "pooled linear-in-r model, radius uncertainty carried in"
             + (
-                "; the cutting-force bands of A and B themselves overlap at some h, so nothing "
-                "can lie between them"
+                "; at some h the gap between the A and B cutting-force bands is narrower than "
+                "the prediction's own interval"
                 if comp == "cutting"
                 else ""
             ),
