@@ -293,3 +293,25 @@ def test_no_perturbed_sphere_or_plane_is_better(seed, n, size, rel, x, y, z, ste
         # The best offset for this normal (through the centroid) is the strongest rival.
         for d in (offset, float(normal @ pts.mean(axis=0))):
             assert float(np.sum((pts @ normal - d) ** 2)) >= best - floor
+
+
+@given(
+    seeds, counts, sizes, st.floats(1e-4, 0.01), offsets, offsets, offsets, st.floats(1e-7, 1e-2)
+)
+def test_no_perturbed_line_is_better(seed, n, size, rel, x, y, z, step):
+    rng = np.random.default_rng(seed)
+    pts = _line_points(seed, n, size, rel, np.array([x, y, z]), 3)
+    line = fit_line(pts)
+    best = float(np.sum(line.residuals**2))
+    floor = _cost_floor(best, pts)
+
+    def cost(point, direction):
+        d = pts - point
+        perpendicular = d - np.outer(d @ direction, direction)
+        return float(np.sum(perpendicular**2))
+
+    for _ in range(10):
+        direction = line.direction + rng.normal(size=3) * step
+        direction /= np.linalg.norm(direction)
+        point = line.point + rng.normal(size=3) * step * size
+        assert cost(point, direction) >= best - floor
