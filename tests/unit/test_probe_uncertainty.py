@@ -328,3 +328,21 @@ def test_design_evaluation_feeds_uncertainty():
         ev.measurements, ev.artifact, sigma_gamma=0.00218, sigma_quill=0.00053
     )
     assert np.all(np.diag(ev.covariance) >= np.diag(lin.covariance))
+
+
+def test_monte_carlo_reports_singular_trials(monkeypatch):
+    # a trial whose 6x6 system is not positive definite comes back as NaN (Cholesky); it is
+    # reported, not averaged.  Such trials are numerically rare, so one is injected.
+    import honed.probe.uncertainty as unc
+
+    meas, art, _ = experiment(k=3)
+    plan = plan_monte_carlo(meas, art, sigma_gamma=0.001)
+
+    def broken(plan, size, seed):
+        out = np.ones((size, 6))
+        out[0, 2] = np.nan
+        return out
+
+    monkeypatch.setattr(unc, "simulate_trials", broken)
+    with pytest.raises(DegenerateError, match="1 of 20 Monte Carlo trials gave a singular"):
+        unc.run_monte_carlo(plan, trials=20, seed=0, chunk_size=30)

@@ -573,26 +573,52 @@ def _solve_batched(
 ) -> NDArray[np.float64]:
     """Assemble G = Σ_j C_j ⊗ n_j n_jᵀ (Eqs. 6-7) and B (Eqs. 8-9) per trial and solve.
 
-    Arrays are laid out (m, T): facets first, trials contiguous.  t is mapped back from the
-    mid stand-off reference to the quill reference at the end.
+    Arrays are laid out (m, T): facets first, trials contiguous.  The 6×6 systems are solved by
+    a Cholesky factorization written over the trial axis (structure of arrays: each of the 21
+    entries of G is one length-T vector), which avoids one LAPACK call per trial.  With γ
+    centred (t at mid stand-off) G is well conditioned.  t is mapped back from the mid
+    stand-off reference to the quill reference at the end.
     """
-    size = n.shape[1]
     k = plan.count[:, None]
-    G = np.empty((size, 6, 6))
+    weights = (s2, s1, k)  # a-a, a-t, t-t blocks
+    g: dict[tuple[int, int], NDArray[np.float64]] = {}
     for a_i in range(3):
-        for b_i in range(a_i, 3):
+        for b_i in range(a_i + 1):
             nn = n[..., a_i] * n[..., b_i]  # (m, T)
-            gaa = (s2 * nn).sum(axis=0)
-            gat = (s1 * nn).sum(axis=0)
-            gtt = (k * nn).sum(axis=0)
-            for (r0, c0), val in (((0, 0), gaa), ((0, 3), gat), ((3, 0), gat), ((3, 3), gtt)):
-                G[:, r0 + a_i, c0 + b_i] = val
-                G[:, r0 + b_i, c0 + a_i] = val
-    B = np.empty((size, 6))
-    for a_i in range(3):
-        B[:, a_i] = (beta_g * n[..., a_i]).sum(axis=0)
-        B[:, 3 + a_i] = (beta_1 * n[..., a_i]).sum(axis=0)
-    h = np.asarray(np.linalg.solve(G, B[:, :, None])[:, :, 0], dtype=np.float64)
+            blocks = [np.sum(w * nn, axis=0) for w in weights]
+            g[(a_i, b_i)] = blocks[0]
+            g[(3 + a_i, b_i)] = blocks[1]
+            g[(3 + b_i, a_i)] = blocks[1]
+            g[(3 + a_i, 3 + b_i)] = blocks[2]
+    rhs = [np.sum(beta_g * n[..., c], axis=0) for c in range(3)]
+    rhs += [np.sum(beta_1 * n[..., c], axis=0) for c in range(3)]
+    # Cholesky G = L Lᵀ, column by column
+    low: dict[tuple[int, int], NDArray[np.float64]] = {}
+    inv_diag: list[NDArray[np.float64]] = []
+    for j in range(6):
+        acc = g[(j, j)].copy()
+        for q in range(j):
+            acc -= low[(j, q)] ** 2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            inv_diag.append(1.0 / np.sqrt(acc))
+        for i in range(j + 1, 6):
+            acc = g[(i, j)].copy()
+            for q in range(j):
+                acc -= low[(i, q)] * low[(j, q)]
+            low[(i, j)] = acc * inv_diag[j]
+    # forward (L y = B) and back (Lᵀ h = y) substitution
+    y: list[NDArray[np.float64]] = []
+    for i in range(6):
+        acc = rhs[i].copy()
+        for q in range(i):
+            acc -= low[(i, q)] * y[q]
+        y.append(acc * inv_diag[i])
+    h = np.empty((n.shape[1], 6))
+    for i in range(5, -1, -1):
+        acc = y[i].copy()
+        for q in range(i + 1, 6):
+            acc -= low[(q, i)] * h[:, q]
+        h[:, i] = acc * inv_diag[i]
     h[:, 3:] -= plan.gamma_ref * h[:, :3]  # t = t_mid − γ_ref a
     return h
 
@@ -819,8 +845,16 @@ def run_monte_carlo(
         scheduler=scheduler,
         progress=progress,
     )
+    samples = np.concatenate(parts)
+    bad = ~np.all(np.isfinite(samples), axis=1)
+    if np.any(bad):
+        raise DegenerateError(
+            f"{int(bad.sum())} of {samples.shape[0]} Monte Carlo trials gave a singular "
+            "calibration system; at these input uncertainties the design is too close to "
+            "degenerate (Sec. 6): use more facets, more distinct γ per facet or smaller sigmas"
+        )
     return summarize_trials(
-        np.concatenate(parts),
+        samples,
         method=plan.method,
         coverage=coverage,
         deviates_per_trial=plan.deviates_per_trial,
