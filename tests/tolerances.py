@@ -113,3 +113,14 @@ EDGE_EXACT_RTOL = 1e-6
 # Our REML against statsmodels MixedLM (and against ANOVA estimates on balanced data): both
 # optimizers stop at a relative gradient of ~1e-5..1e-6 of the restricted likelihood.
 EDGE_REML_RTOL = 2e-3
+# edge radius (profiles, hone-radius fits, X3P)
+# Noise-free synthetic profiles: the hone polyline is sampled with 20001 points, so the model
+# matches the truth to ~1e-6 µm; the fits stop when a step is below 1 % of a standard error.
+EDGE_RADIUS_EXACT_RTOL = 1e-5
+# Form factors on noise-free conic hones: the faces come from the circular model, which a
+# K != 1 hone pulls slightly; 3 % of Sγ, Sα and K covers K in 0.5..2.
+EDGE_FORM_FACTOR_RTOL = 0.03
+# The accuracy targets (σz ≤ 0.25 µm, r ≥ 10 µm, 2 % spikes): |bias| ≤ 1 % of r and
+# the reported standard error within ±25 % of the observed spread.
+EDGE_RADIUS_BIAS_PCT = 1.0
+EDGE_STDERR_RATIO_RANGE = (0.75, 1.25)

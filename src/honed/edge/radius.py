@@ -465,6 +465,17 @@ class _BatchFit:
     face_rms: FloatArray
 
 
+def _solve(mats: FloatArray, rhs: FloatArray) -> FloatArray:
+    """Batched solve of mats @ x = rhs (least squares for singular rows)."""
+    try:
+        return np.asarray(np.linalg.solve(mats, rhs[..., None])[..., 0], dtype=np.float64)
+    except np.linalg.LinAlgError:
+        out = np.zeros_like(rhs)
+        for k in range(len(mats)):
+            out[k] = np.linalg.lstsq(mats[k], rhs[k], rcond=None)[0]
+        return out
+
+
 def _inv(mats: FloatArray) -> FloatArray:
     """Batched inverse; NaN for singular matrices."""
     try:
@@ -692,11 +703,13 @@ def _conic_residuals(
     beta: FloatArray,
     lab_nz: FloatArray | None,
     height_only: bool = False,
+    jac_out: FloatArray | None = None,
 ) -> FloatArray:
     """Residuals of points (apex frame: apex 0, bisector +z) from the conic-honed wedge.
 
     Left face (x < 0) carries ``sg``, right face ``sa``; residual orthogonal (first order), or
     vertical in the lab frame when ``lab_nz`` (cos and sin of the frame rotation) is given.
+    ``jac_out`` (m, 2, n), when given, receives ∂e/∂(Sγ, Sα).
     """
     hb = 0.5 * beta[:, None]
     sh, ch = np.sin(hb), np.cos(hb)
@@ -737,11 +750,23 @@ def _conic_residuals(
     if height_only:
         return zm
     e = (zq - zm) * nzu
-    if lab_nz is None:
-        return e
-    cr, sr = lab_nz[:, 0:1], lab_nz[:, 1:2]
-    nz_lab = sr * nxu + cr * nzu
-    return e / np.maximum(nz_lab, 1e-3)
+    factor = nzu
+    if lab_nz is not None:
+        cr, sr = lab_nz[:, 0:1], lab_nz[:, 1:2]
+        inv_nz = 1.0 / np.maximum(sr * nxu + cr * nzu, 1e-3)
+        e = e * inv_nz
+        factor = nzu * inv_nz
+    if jac_out is not None:
+        # ∂zm/∂S at fixed x by implicit differentiation of x(t, S) = x: with P0 = Sγ t_L,
+        # ∂B/∂Sγ = b0 t_L / D and dz/dx = vz/vx; similarly for Sα with b2 and t_R.  The change
+        # of the normal is second order in the residual and left out (Gauss-Newton).
+        hone = ~(on_left | on_right)
+        slope = vz / np.where(np.abs(vx) > 1e-300, vx, 1e-300)
+        dz_sg = np.where(hone, b0 / dd * (-ch + slope * sh), 0.0)
+        dz_sa = np.where(hone, b2 / dd * (-ch - slope * sh), 0.0)
+        jac_out[:, 0] = -dz_sg * factor
+        jac_out[:, 1] = -dz_sa * factor
+    return e
 
 
 def _form_factors(
@@ -762,7 +787,7 @@ def _form_factors(
     s_start = r * np.cos(0.5 * beta) / sinh
     # Only points near the hone constrain Sγ and Sα: pack them (|x| < 1.6 S sin(β/2) in the
     # apex frame, room for K up to about 2.2) into a smaller array.
-    sel = valid & (fit.weights > 0) & (np.abs(xq) < 1.6 * (s_start * sinh)[:, None])
+    sel = valid & (np.abs(xq) < 1.6 * (s_start * sinh)[:, None])
     counts = sel.sum(axis=1)
     width = max(int(counts.max()) if counts.size else 0, 1)
     rows_i, cols_i = np.nonzero(sel)
@@ -770,51 +795,62 @@ def _form_factors(
     slot = np.arange(rows_i.size) - np.repeat(starts, counts)
     xq_p = np.zeros((len(p), width))
     zq_p = np.zeros((len(p), width))
-    w_p = np.zeros((len(p), width))
+    mask = np.zeros((len(p), width), dtype=bool)
     xq_p[rows_i, slot] = xq[rows_i, cols_i]
     zq_p[rows_i, slot] = zq[rows_i, cols_i]
-    w_p[rows_i, slot] = fit.weights[rows_i, cols_i]
-    xq, zq, w = xq_p, zq_p, w_p
-    valid = w > 0
-    x = xq
+    mask[rows_i, slot] = True
+    xq, zq = xq_p, zq_p
     q = np.column_stack([s_start, s_start])
     lo, hi = 0.05 * s_start, 20.0 * s_start + 1e-6
     ok = np.ones(len(p), dtype=bool)
-    cost = np.full(len(p), np.inf)
-    jac = np.zeros((x.shape[0], 2, x.shape[1]))
-    e = np.zeros_like(x)
+    jac = np.zeros((len(p), 2, width))
+    # Robust scale: the noise found by the circle stage (its faces fit the data either way).
+    sc = np.maximum(fit.scale, 1e-7 * (1.0 + r))[:, None]
 
     def resid(qq: FloatArray) -> FloatArray:
-        return np.where(valid, _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab), 0.0)
+        return np.where(mask, _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab), 0.0)
 
     def linearize(qq: FloatArray, base: FloatArray) -> None:
-        for j in range(2):
-            dq = qq.copy()
-            hstep = 1e-6 * (1.0 + qq[:, j])
-            dq[:, j] += hstep
-            jac[:, j] = (resid(dq) - base) / hstep[:, None]
+        _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab, jac_out=jac)
+        jac[~np.broadcast_to(mask[:, None, :], jac.shape)] = 0.0
 
+    def robust_cost(ee: FloatArray, loss: str) -> FloatArray:
+        return np.where(mask, _rho(ee / sc, loss), 0.0).sum(axis=1)
+
+    # Huber from the circle's form factors (it never rejects the hone points a circle misses),
+    # then Tukey's bisquare to drop spikes.
+    loss = "huber"
     e = resid(q)
-    cost = (w * e * e).sum(axis=1)
-    for _ in range(12):
+    cost = robust_cost(e, loss)
+    w = np.where(mask, 1.0, 0.0)
+    shrink = np.ones(len(p))
+    for it in range(30):
+        if loss == "huber" and it == 8:  # a rough Huber start is enough for the bisquare
+            loss = "tukey"
+            cost = robust_cost(e, loss)
+        w = np.where(mask, _weight(e / sc, loss), 0.0)
         linearize(q, e)
         jw = jac * w[:, None, :]
         a_mat = np.matmul(jw, jac.transpose(0, 2, 1)) + 1e-12 * np.eye(2)
         g = np.matmul(jw, e[..., None])[..., 0]
-        step = -np.linalg.solve(a_mat, g[..., None])[..., 0]
+        step = -_solve(a_mat, g)
         with np.errstate(all="ignore"):
-            se_q = np.sqrt(np.abs(np.diagonal(_inv(a_mat), axis1=1, axis2=2)))
-            se_q *= np.sqrt(cost / np.maximum(w.sum(axis=1), 1e-300))[:, None]
-        step = np.clip(step, -0.5 * q, 0.5 * q)
+            se_q = np.sqrt(np.abs(np.diagonal(_inv(a_mat), axis1=1, axis2=2))) * sc
+        step = np.clip(step * shrink[:, None], -0.5 * q, 0.5 * q)
         trial = np.clip(q + step, lo[:, None], hi[:, None])
         et = resid(trial)
-        ct = (w * et * et).sum(axis=1)
+        ct = robust_cost(et, loss)
         better = ct <= cost
         q = np.where(better[:, None], trial, q)
         e = np.where(better[:, None], et, e)
         cost = np.where(better, ct, cost)
+        shrink = np.where(better, np.minimum(1.0, 2.0 * shrink), 0.25 * shrink)
         if np.all((np.abs(step) <= 1e-2 * se_q) | (np.abs(step) <= 1e-9 * (1.0 + q))):
-            break
+            if loss == "tukey":
+                break
+            loss = "tukey"
+            cost = robust_cost(e, loss)
+    w = np.where(mask, _weight(e / sc, "tukey"), 0.0)
     # The Jacobian of the last linearization (the final step is below 1 % of the standard
     # errors) gives the covariance.
     jw = jac * w[:, None, :]
@@ -826,10 +862,7 @@ def _form_factors(
         * n_eff
         / np.maximum(n_eff - 7, 1)
     )
-    cov = np.full((len(p), 2, 2), np.nan)
-    for k in range(len(p)):
-        if np.linalg.cond(a_mat[k]) < 1e14:
-            cov[k] = np.linalg.inv(a_mat[k]) * s2[k]
+    cov = _inv(a_mat) * s2[:, None, None]
     # Δr: apex to the conic along the bisector (x = 0 in the apex frame).
     probe = np.zeros((len(p), 1))
     zm0 = _conic_residuals(q[:, 0], q[:, 1], probe, probe, beta, None, height_only=True)
@@ -932,8 +965,8 @@ def _finish(
         sg, sa = (s_ccw, s_cw) if rake_is_ccw else (s_cw, s_ccw)
         if not rake_is_ccw:
             ff_cov = ff_cov[::-1, ::-1]
-        sg_se = math.sqrt(ff_cov[0, 0]) if np.isfinite(ff_cov[0, 0]) else math.nan
-        sa_se = math.sqrt(ff_cov[1, 1]) if np.isfinite(ff_cov[1, 1]) else math.nan
+        sg_se = math.sqrt(ff_cov[0, 0]) if ff_cov[0, 0] >= 0 else math.nan
+        sa_se = math.sqrt(ff_cov[1, 1]) if ff_cov[1, 1] >= 0 else math.nan
         k = sg / sa
         grad = np.array([1.0 / sa, -sg / sa**2])
         k_var = float(grad @ ff_cov @ grad)

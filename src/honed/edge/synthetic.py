@@ -21,6 +21,7 @@ rational quadratic Bézier curves).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,7 +33,13 @@ from honed._validation import as_rng, check_choice, check_positive
 from honed.edge.profile import Profile
 from honed.errors import InputError
 
-__all__ = ["EdgeTruth", "edge_model_curve", "synthesize_edge_profile"]
+__all__ = [
+    "AccuracyRow",
+    "EdgeTruth",
+    "edge_model_curve",
+    "simulate_accuracy",
+    "synthesize_edge_profile",
+]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -292,3 +299,198 @@ def synthesize_edge_profile(
         sampling=sampling,
     )
     return Profile(x=np.asarray(x, dtype=float), z=z, source="synthetic"), truth
+
+
+# --------------------------------------------------------------------------------------------
+# Accuracy study
+# --------------------------------------------------------------------------------------------
+
+CircleFitter = Callable[[NDArray[np.float64]], tuple[float, float]]
+"""A peer circle fit: (n, 2) hone points [µm] -> (radius, its standard error or NaN)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AccuracyRow(Result):
+    """Accuracy of one method at one (r, β, σ) condition over ``n_trials`` simulated profiles.
+
+    ``bias_pct`` = 100·(mean r̂ - r)/r; ``spread_um`` the standard deviation of r̂;
+    ``stderr_ratio`` = mean reported standard error / observed spread (1 = honest);
+    ``coverage_95`` the fraction of trials with |r̂ - r| ≤ 1.96·reported stderr;
+    ``n_failed`` trials that raised or gave no estimate.
+    """
+
+    method: str
+    radius_um: float
+    wedge_angle_deg: float
+    noise_um: float
+    n_trials: int
+    bias_pct: float
+    spread_um: float
+    mean_stderr_um: float
+    stderr_ratio: float
+    coverage_95: float
+    n_failed: int
+
+
+def _summarize(
+    method: str, r: float, beta: float, sigma: float, est: list[tuple[float, float]], n: int
+) -> AccuracyRow:
+    good = [(a, b) for a, b in est if math.isfinite(a)]
+    values = np.array([a for a, _ in good])
+    ses = np.array([b for _, b in good])
+    if values.size < 2:
+        nan = math.nan
+        return AccuracyRow(
+            method=method,
+            radius_um=r,
+            wedge_angle_deg=beta,
+            noise_um=sigma,
+            n_trials=n,
+            bias_pct=nan,
+            spread_um=nan,
+            mean_stderr_um=nan,
+            stderr_ratio=nan,
+            coverage_95=nan,
+            n_failed=n - values.size,
+        )
+    spread = float(np.std(values, ddof=1))
+    finite_se = ses[np.isfinite(ses)]
+    mean_se = float(np.mean(finite_se)) if finite_se.size else math.nan
+    with np.errstate(all="ignore"):
+        covered = np.abs(values - r) <= 1.96 * ses
+    return AccuracyRow(
+        method=method,
+        radius_um=r,
+        wedge_angle_deg=beta,
+        noise_um=sigma,
+        n_trials=n,
+        bias_pct=float(100.0 * (np.mean(values) - r) / r),
+        spread_um=spread,
+        mean_stderr_um=mean_se,
+        stderr_ratio=mean_se / spread if spread > 0 else math.nan,
+        coverage_95=float(np.mean(covered)) if finite_se.size else math.nan,
+        n_failed=n - values.size,
+    )
+
+
+def simulate_accuracy(
+    *,
+    radii_um: Sequence[float] = (5.0, 10.0, 25.0, 50.0, 150.0),
+    wedge_angles_deg: Sequence[float] = (60.0, 75.0, 90.0),
+    noises_um: Sequence[float] = (0.01, 0.05, 0.25, 1.0),
+    n_trials: int = 200,
+    spike_fraction: float = 0.02,
+    methods: Sequence[str] = ("global", "segmented", "kasa", "taubin"),
+    peers: Mapping[str, CircleFitter] | None = None,
+    rng: np.random.Generator | int | None = 0,
+) -> list[AccuracyRow]:
+    """Bias, spread and standard-error coverage of radius estimates on synthetic profiles.
+
+    For every (r, β, σ) condition ``n_trials`` height-map profiles (500 points over
+    max(8 r, 40) µm, random tilt within ±5°, random apex offset, ``spike_fraction`` spikes)
+    are simulated and measured by each method:
+
+    - ``"global"``: :func:`~honed.edge.radius.measure_edge_radii` (robust line–arc–line);
+    - ``"segmented"``: the classic threshold + geometric circle (vertical residuals);
+    - ``"kasa"``, ``"taubin"``: algebraic circles (:func:`honed.geometry.fit_circle`) on the
+      same thresholded hone points -- the usual quick approach;
+    - ``peers``: any further circle fits on those hone points (e.g. the ``circle-fit``
+      package), by name.
+
+    Parameters
+    ----------
+    radii_um, wedge_angles_deg, noises_um : sequence of float
+        The grid of true radius [µm], wedge angle [deg] and height noise σ [µm].
+    n_trials : int
+        Profiles per condition.
+    spike_fraction : float
+        Fraction of spike points in every profile [-].
+    methods : sequence of str
+        Built-in methods to run.
+    peers : mapping of str to callable, optional
+        Extra circle fits ``points -> (radius, stderr)`` on the thresholded hone.
+    rng : numpy.random.Generator, int or None
+
+    Returns
+    -------
+    list of AccuracyRow
+
+    Examples
+    --------
+    >>> rows = simulate_accuracy(radii_um=[25.0], wedge_angles_deg=[75.0], noises_um=[0.1],
+    ...                          n_trials=20, methods=["global"], rng=1)
+    >>> abs(rows[0].bias_pct) < 1.0, rows[0].n_failed
+    (True, 0)
+    """
+    import warnings
+
+    from honed.edge.radius import measure_edge_radii, segment_hone
+    from honed.errors import HonedError, HonedWarning
+    from honed.geometry import fit_circle
+
+    gen = as_rng(rng)
+    extra = dict(peers or {})
+    rows: list[AccuracyRow] = []
+    for r in radii_um:
+        for beta in wedge_angles_deg:
+            for sigma in noises_um:
+                profiles = []
+                for _ in range(int(n_trials)):
+                    prof, _truth = synthesize_edge_profile(
+                        radius_um=r,
+                        wedge_angle_deg=beta,
+                        tilt_deg=float(gen.uniform(-5.0, 5.0)),
+                        offset_um=(float(gen.uniform(-1.0, 1.0)), float(gen.uniform(-1, 1))),
+                        noise_um=sigma,
+                        spike_fraction=spike_fraction,
+                        rng=gen,
+                    )
+                    profiles.append(prof)
+                results: dict[str, list[tuple[float, float]]] = {}
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", HonedWarning)
+                    if "global" in methods:
+                        try:
+                            fits = measure_edge_radii(profiles)
+                            results["global"] = [(f.radius_um, f.radius_stderr_um) for f in fits]
+                        except HonedError:
+                            results["global"] = []
+                            for prof in profiles:
+                                try:
+                                    f = measure_edge_radii([prof])[0]
+                                    results["global"].append((f.radius_um, f.radius_stderr_um))
+                                except HonedError:
+                                    results["global"].append((math.nan, math.nan))
+                    hone_methods = [m for m in methods if m != "global"] + list(extra)
+                    for name in hone_methods:
+                        results[name] = []
+                    for prof in profiles:
+                        pts: NDArray[np.float64] | None
+                        try:
+                            seg = segment_hone(prof)
+                            pts = np.column_stack([prof.x, prof.z])[seg.hone_mask]
+                        except HonedError:
+                            pts = None
+                        for name in hone_methods:
+                            value = (math.nan, math.nan)
+                            if pts is not None and pts.shape[0] >= 5:
+                                try:
+                                    if name in ("segmented", "kasa", "taubin"):
+                                        fit = fit_circle(
+                                            pts,
+                                            method="geometric" if name == "segmented" else name,
+                                            residual="vertical"
+                                            if name == "segmented"
+                                            else "orthogonal",
+                                        )
+                                        value = (fit.radius, fit.radius_stderr)
+                                    else:
+                                        value = extra[name](pts)
+                                except (HonedError, ValueError, np.linalg.LinAlgError):
+                                    pass
+                            results[name].append(value)
+                for name, est in results.items():
+                    rows.append(
+                        _summarize(name, float(r), float(beta), float(sigma), est, n_trials)
+                    )
+    return rows
