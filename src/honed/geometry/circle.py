@@ -118,7 +118,14 @@ class CircleFit(Result):
 
 
 def arc_span_deg(points: FloatArray, center: FloatArray) -> float:
-    """Angular span of ``points`` seen from ``center`` [deg] (360° minus the largest gap)."""
+    """Angular span of ``points`` seen from ``center`` [deg] (360° minus the largest gap).
+
+    Examples
+    --------
+    >>> t = np.radians([350.0, 10.0, 40.0])
+    >>> round(arc_span_deg(np.column_stack([np.cos(t), np.sin(t)]), np.zeros(2)), 9)
+    50.0
+    """
     angles = np.sort(np.arctan2(points[:, 1] - center[1], points[:, 0] - center[0]))
     gaps = np.diff(np.concatenate([angles, [angles[0] + 2.0 * np.pi]]))
     return float(np.degrees(2.0 * np.pi - gaps.max()))

@@ -408,6 +408,12 @@ def measure_deviation(reference: ReferenceSet) -> dict[str, float]:
         its perpendicular distance from the fitted line; circle/sphere: centre distance),
         ``size_mm`` (radius difference, NaN for planes and lines) and ``angle_rad`` (angle
         between normals or directions, NaN for circles and spheres).
+
+    Examples
+    --------
+    >>> deviation = measure_deviation(make_reference_sphere(rng=3))
+    >>> deviation["position_mm"] < 1e-9, deviation["size_mm"] < 1e-9
+    (True, True)
     """
     nan = float("nan")
     ref = reference
@@ -517,6 +523,12 @@ def run_known_answer_suite(
     -------
     list of KnownAnswerRow
         One row per feature in :data:`REFERENCE_FEATURES`.
+
+    Examples
+    --------
+    >>> rows = run_known_answer_suite(n_sets=3, rng=1)
+    >>> [row.feature for row in rows][:3], max(row.worst_position_mm for row in rows) < 1e-9
+    (['plane', 'line-2d', 'line-3d'], True)
     """
     generator = as_rng(rng)
     rows = []
