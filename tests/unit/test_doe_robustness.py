@@ -137,5 +137,11 @@ def test_errors() -> None:
         evaluate_robustness([r], {"x": 1.0}, region=([1.0], [0.0]))
     with pytest.raises(InputError, match="has terms in 2 variables but 1 factor names"):
         response_from_equation({(1, 0): 1.0}, MAXIMIZE, name="y", factor_names=["x"])
-    with pytest.raises(InputError, match="give an Expression, a Polynomial or an exponent"):
+    with pytest.raises(InputError, match="give an Expression, a Polynomial, an exponent mapping"):
         response_from_equation(object(), MAXIMIZE, name="y", factor_names=["x"])
+
+
+def test_plain_function_response() -> None:
+    r = response_from_equation(lambda p: 2.0 * p[:, 0], MAXIMIZE, name="y", factor_names=["x"])
+    res = evaluate_robustness([r], {"x": 2.5}, trials=10, seed=0)
+    assert res.nominal_overall == pytest.approx(0.5, rel=1e-15)

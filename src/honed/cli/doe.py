@@ -11,7 +11,14 @@ from typing import Annotated, Any
 
 import typer
 
-from honed.cli._common import JsonOption, ReportOption, emit, write_text_atomic
+from honed.cli._common import (
+    JsonOption,
+    QuietOption,
+    ReportOption,
+    SchedulerOption,
+    emit,
+    write_text_atomic,
+)
 from honed.doe import paper
 from honed.doe.designs import (
     Design,
@@ -327,16 +334,50 @@ def optimize_cmd(
     spec_path: Annotated[
         Path, typer.Argument(metavar="SPEC.toml", help="Optimization spec (TOML).")
     ],
+    robustness: Annotated[
+        int,
+        typer.Option(
+            "--robustness",
+            metavar="N",
+            help="Re-evaluate the optimum and its alternatives in N Monte Carlo trials under "
+            "--setting-sd noise and the fitted coefficients' uncertainty (0: off).",
+        ),
+    ] = 0,
+    setting_sd: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--setting-sd",
+            metavar="NAME=SD",
+            help="Standard deviation of a factor setting [its natural units], e.g. v=0.5 "
+            "(repeat or comma-separate).",
+        ),
+    ] = None,
+    scheduler: SchedulerOption = None,
     json_output: JsonOption = False,
     report: ReportOption = None,
+    quiet: QuietOption = False,
 ) -> None:
     """Maximize the composite desirability of the responses in SPEC.toml."""
     spec = load_optimization_spec(spec_path)
     with _relay_warnings():
         opt = run_spec(spec)
+    result, text = _optimum_json(opt), opt.summary()
+    if robustness < 0 or robustness == 1:
+        raise InputError(f"--robustness must be 0 (off) or at least 2 trials; got {robustness}")
+    if robustness:
+        from honed.cli._common import progress_callback
+        from honed.cli._robust import parse_setting_sd, robustness_for_spec
+
+        sd = parse_setting_sd(setting_sd or [], list(spec.factors))
+        n_points = 1 + min(len(opt.alternatives), 5)
+        with progress_callback(total=robustness * n_points, quiet=quiet) as advance:
+            robust = robustness_for_spec(
+                spec, opt, trials=robustness, setting_sd=sd, scheduler=scheduler, progress=advance
+            )
+        result["robustness"], text = robust.json, f"{text}\n\n{robust.text}"
     emit(
-        _optimum_json(opt),
-        text=opt.summary(),
+        result,
+        text=text,
         json_output=json_output,
         report=report,
         report_title="honed doe optimize",

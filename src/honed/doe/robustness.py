@@ -122,10 +122,11 @@ def response_from_equation(
 
     Parameters
     ----------
-    equation : Expression, Polynomial or mapping of exponent tuple to coefficient
+    equation : Expression, Polynomial, mapping of exponent tuple to coefficient, or callable
         An :class:`~honed.doe.expressions.Expression` (its polynomial expansion is used when it
-        has one, else its ``evaluate``), a :class:`~honed.doe.expressions.Polynomial`, or a
-        plain ``{exponents: coefficient}`` mapping (then give ``factor_names``).
+        has one, else its ``evaluate``), a :class:`~honed.doe.expressions.Polynomial`, a plain
+        ``{exponents: coefficient}`` mapping, or a function ``f(points (n, k)) -> (n,)`` in
+        natural units (for the last two give ``factor_names``).
     goal : DesirabilityGoal
     name : str
     factor_names : sequence of str, optional
@@ -145,9 +146,11 @@ def response_from_equation(
         return RobustResponse(
             name=name, goal=goal, factor_names=names, exponents=exps, coefficients=coefs
         )
-    if not callable(getattr(equation, "evaluate", None)):
+    function = getattr(equation, "evaluate", equation)
+    if not callable(function):
         raise InputError(
-            f"response {name!r}: give an Expression, a Polynomial or an exponent mapping"
+            f"response {name!r}: give an Expression, a Polynomial, an exponent mapping or a "
+            f"function of the factor settings"
         )
     return RobustResponse(
         name=name,
@@ -155,7 +158,7 @@ def response_from_equation(
         factor_names=names,
         exponents=np.zeros((1, len(names)), dtype=np.int64),
         coefficients=np.zeros(1),
-        function=equation.evaluate,
+        function=function,
     )
 
 
