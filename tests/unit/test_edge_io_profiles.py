@@ -1,0 +1,74 @@
+"""Unit tests for honed.io.profiles and honed.io.formats: profile files of every kind."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from honed.edge.profile import Profile, Surface, make_surface
+from honed.edge.synthetic import synthesize_edge_profile
+from honed.errors import InputError
+from honed.io.formats import read_with_backend
+from honed.io.profiles import read_profile_file, read_profiles, write_profile_csv
+from honed.io.x3p import write_x3p
+
+
+def test_csv_round_trip_with_dropouts(tmp_path: Path) -> None:
+    prof, _ = synthesize_edge_profile(radius_um=20.0, dropout_slope_deg=40.0, rng=0)
+    back = read_profile_file(write_profile_csv(tmp_path / "p.csv", prof))
+    assert isinstance(back, Profile) and back.source == "p.csv"
+    np.testing.assert_allclose(back.x, prof.x, rtol=1e-9)
+    np.testing.assert_array_equal(np.isnan(back.z), np.isnan(prof.z))
+
+
+def test_csv_in_mm(tmp_path: Path) -> None:
+    path = tmp_path / "mm.csv"
+    path.write_text("x,z\n0,0\n0.001,0.002\n0.002,\n")
+    back = read_profile_file(path, units="mm")
+    assert isinstance(back, Profile)
+    np.testing.assert_allclose(back.x, [0.0, 1.0, 2.0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(back.z, [0.0, 2.0, np.nan], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("x,z\n0,0\n1,1\n1,2\n", "mm?dup.csv: profile x in dup.csv has a duplicated value"),
+        ("x,z\n0,0\n2,1\n1,2\n", "is not sorted"),
+        ("x,height\n0,0\n", "has no column 'z'"),
+        ("x,z\n0,a\n", "row 2: column 'z' has 'a', not a number"),
+        ("x,z\n0,\n1,\n", "no valid heights"),
+    ],
+)
+def test_csv_errors(tmp_path: Path, text: str, match: str) -> None:
+    path = tmp_path / "dup.csv"
+    path.write_text(text)
+    with pytest.raises(InputError, match=match.replace("mm?", "")):
+        read_profile_file(path)
+
+
+def test_areal_x3p_gives_cross_sections(tmp_path: Path) -> None:
+    prof, truth = synthesize_edge_profile(radius_um=25.0, rng=0)
+    xs = np.arange(-60.0, 61.0)
+    heights = np.tile(np.interp(xs, prof.x, prof.z), (50, 1))
+    path = write_x3p(tmp_path / "a.x3p", make_surface(heights, dx=1.0, dy=1.0, x0=-60.0))
+    assert isinstance(read_profile_file(path), Surface)
+    cuts = read_profiles([path], positions_um=[-10.0, 10.0], half_length_um=50.0)
+    assert len(cuts) == 2
+    assert all(abs(c.x[np.nanargmax(c.z)]) <= 1.0 for c in cuts)
+
+
+def test_backend_reports_unreadable_files(tmp_path: Path) -> None:
+    path = tmp_path / "scan.opd"
+    path.write_bytes(b"not an OPD file at all")
+    with pytest.raises(InputError, match="could not be read as an instrument file"):
+        read_profile_file(path)
+    with pytest.raises(InputError, match="could not be read as an instrument file"):
+        read_with_backend(path)
+
+
+def test_missing_instrument_file(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="does not exist"):
+        read_profile_file(tmp_path / "none.opd")
