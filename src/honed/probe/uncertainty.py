@@ -204,6 +204,16 @@ def predict_facet_centers(measurements: Measurements, artifact: Artifact) -> NDA
     The natural place to state a localized plane's position uncertainty
     (:func:`artifact_covariance_from_sigmas`); facets without readings get the plane's point
     nearest the origin.
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> m = make_measurements([1, 1, 2, 2, 3, 3], np.zeros((6, 3)), [0, 1, 0, 1, 0, 1])
+    >>> predict_facet_centers(m, art).round(12) + 0.0
+    array([[1., 1., 1.],
+           [1., 1., 1.],
+           [1., 1., 1.]])
     """
     h, _, _ = solve_calibration(measurements, artifact)
     rows = facet_rows(measurements, artifact)
@@ -474,6 +484,18 @@ def plan_monte_carlo(
     Returns
     -------
     MonteCarloPlan
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> m = make_measurements(np.repeat([1, 2, 3], 16), np.zeros((48, 3)), np.tile(
+    ...     np.linspace(0, 4, 16), 3))
+    >>> # all quills at the origin: span{1, γ, P} has rank 2, so 3 × (2 + 1 + 2 + 1)
+    >>> plan_monte_carlo(m, art, sigma_gamma=0.002, sigma_quill=0.001).deviates_per_trial
+    18
+    >>> plan_monte_carlo(m, art, sigma_gamma=0.002, method="direct").deviates_per_trial
+    192
     """
     check_choice(method, ("reduced", "direct"), name="method")
     sg = _check_nonnegative(sigma_gamma, name="sigma_gamma", unit="mm")
@@ -963,6 +985,19 @@ def evaluate_uncertainty(
     Returns
     -------
     UncertaintyEvaluation
+
+    Examples
+    --------
+    >>> from honed.probe.model import make_artifact, make_measurements
+    >>> art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    >>> f, g = np.repeat([1, 2, 3], 4), np.tile([0.0, 1.0, 2.0, 3.0], 3)
+    >>> a = -np.ones(3) / np.sqrt(3)  # the beam; t = 0
+    >>> m = make_measurements(f, np.eye(3)[f - 1] - g[:, None] * a, g)  # Eq. (2) inverted
+    >>> ev = evaluate_uncertainty(m, art, sigma_gamma=0.001, trials=20_000, seed=1)
+    >>> np.round(ev.a, 6) + 0.0
+    array([-0.57735, -0.57735, -0.57735])
+    >>> bool(ev.agreement < 0.05)
+    True
     """
     warnings: list[str] = []
     h, r, _ = solve_calibration(measurements, artifact)
