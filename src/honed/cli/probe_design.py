@@ -249,7 +249,7 @@ def uncertainty(
     ] = None,
     chunk_size: Annotated[
         int, typer.Option("--chunk-size", metavar="N", help="Monte Carlo trials per chunk.")
-    ] = 50_000,
+    ] = 16_384,
     scheduler: SchedulerOption = None,
     json_output: JsonOption = False,
     report: ReportOption = None,

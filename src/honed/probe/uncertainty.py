@@ -812,7 +812,7 @@ def run_monte_carlo(
     *,
     trials: int = 100_000,
     seed: int | None = None,
-    chunk_size: int = 50_000,
+    chunk_size: int = 16_384,
     coverage: float = 0.95,
     scheduler: Any = None,
     progress: Callable[[int], None] | None = None,
@@ -832,7 +832,7 @@ def run_monte_carlo(
     seed : int, optional
         Root seed; ``None`` is not reproducible.
     chunk_size : int
-        Trials per chunk (bounds memory: about 1 kB per trial).
+        Trials per chunk (bounds memory: about 1 kB per trial; chunks of ~10⁴ stay in cache).
     coverage : float
         Coverage probability of the reported interval.
     scheduler : optional
@@ -951,7 +951,7 @@ def evaluate_uncertainty(
     artifact_covariance: ArrayLike | None = None,
     trials: int = 100_000,
     seed: int | None = None,
-    chunk_size: int = 50_000,
+    chunk_size: int = 16_384,
     scheduler: Any = None,
     progress: Callable[[int], None] | None = None,
 ) -> UncertaintyEvaluation:
