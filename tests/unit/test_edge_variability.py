@@ -294,3 +294,29 @@ def test_errors_along_edge_and_corner():
     pos = np.tile(["t1", "apex", "t2"], 4)
     with pytest.raises(DegenerateError, match="corner model has no residual degrees of freedom"):
         fit_corner_model(np.arange(12.0) + 30, insert=ins, corner=cor, position=pos)
+
+
+def test_unbalanced_satterthwaite_insert_test_keeps_its_size():
+    rng = np.random.default_rng(21)
+    rejections = 0
+    trials = 200
+    for _ in range(trials):
+        y, ins, edg = _nested(rng, a=6, b=3, n=3, s_a=0.0, s_b=3.0, s_e=2.0)
+        keep = rng.random(y.size) > 0.25  # drop about a quarter of the scans
+        keep[::3] = True  # every edge keeps at least one scan
+        res = analyze_nested_variance(y[keep], insert=ins[keep], edge=edg[keep])
+        assert res.reml_converged  # including estimates on the boundary (σ²_insert = 0)
+        rejections += res.row("insert").p < 0.05
+    assert rejections / trials <= 0.10  # nominal 5 %, binomial sd 1.5 %
+
+
+def test_reml_is_blockwise_and_scales_to_many_inserts():
+    y, ins, edg = _nested(np.random.default_rng(8), a=150, b=3, n=3)
+    res = analyze_nested_variance(y, insert=ins, edge=edg)
+    assert res.reml_converged
+    for s in ("insert", "edge(insert)", "residual"):
+        np.testing.assert_allclose(
+            res.component(s).variance_um2,
+            res.component(s, method="anova").variance_um2,
+            rtol=EDGE_REML_RTOL,
+        )

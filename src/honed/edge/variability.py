@@ -485,71 +485,127 @@ def _reml_nested(
     the restricted log-likelihood -½ (log|V| + log|1ᵀV⁻¹1| + yᵀPy), with score
     ½ (yᵀP K_k P y - tr(P K_k)) and information ½ tr(P K_k P K_l) (Searle et al. 1992,
     Sec. 6.3), components that would turn negative held at zero (active set), and step
-    halving so the likelihood never falls.  Without replicates σ²_B and σ² are not separable
-    and only (σ²_A, σ²_B + σ²) is fitted.
+    halving so the likelihood never falls.  V is block-diagonal by insert, so with W = V⁻¹,
+    w = W1 and s = 1ᵀW1 (P = W - w wᵀ/s) every quantity is a sum over inserts: the cost is
+    Σ n_i³, not N³.  Without replicates σ²_B and σ² are not separable and only
+    (σ²_A, σ²_B + σ²) is fitted.
     """
-    n = y.shape[0]
-    za = np.zeros((n, ins.max() + 1))
-    za[np.arange(n), ins] = 1.0
-    zb = np.zeros((n, edg.max() + 1))
-    zb[np.arange(n), edg] = 1.0
-    eye = np.eye(n)
-    kernels = [za @ za.T, zb @ zb.T, eye] if with_residual else [za @ za.T, eye]
-    m = len(kernels)
-    one = np.ones(n)
+    blocks = []
+    for i in range(int(ins.max()) + 1):
+        sel = np.flatnonzero(ins == i)
+        e = edg[sel]
+        same_edge = (e[:, None] == e[None, :]).astype(float)
+        n_i = sel.shape[0]
+        kernels = [np.ones((n_i, n_i)), same_edge, np.eye(n_i)]
+        if not with_residual:
+            kernels = [kernels[0], kernels[2]]
+        blocks.append((y[sel], kernels))
+    m = len(blocks[0][1])
     scale = float(np.var(y)) or 1.0
 
-    def p_matrix(theta: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-        v = sum(t * k for t, k in zip(theta, kernels, strict=True))
-        c = np.linalg.cholesky(v)
-        vinv = np.linalg.inv(v)
-        vi1 = vinv @ one
-        s11 = float(one @ vi1)
-        p_mat = vinv - np.outer(vi1, vi1) / s11
-        loglik = -0.5 * (2.0 * np.sum(np.log(np.diag(c))) + np.log(s11) + float(y @ p_mat @ y))
-        return p_mat, float(loglik)
+    def evaluate(
+        theta: NDArray[np.float64], *, derivatives: bool
+    ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+        logdet = s = wy = ywy = 0.0
+        parts = []
+        for yb, ks in blocks:
+            v = sum(t * k for t, k in zip(theta, ks, strict=True))
+            c = np.linalg.cholesky(v)
+            logdet += 2.0 * float(np.sum(np.log(np.diag(c))))
+            winv = np.linalg.inv(v)
+            wb = winv.sum(axis=1)
+            s += float(wb.sum())
+            wy += float(wb @ yb)
+            ywy += float(yb @ winv @ yb)
+            parts.append((yb, ks, winv, wb))
+        loglik = -0.5 * (logdet + np.log(s) + ywy - wy**2 / s)
+        score = np.zeros(m)
+        info = np.zeros((m, m))
+        if not derivatives:
+            return loglik, score, info
+        beta = wy / s
+        tr_wk = np.zeros(m)
+        wkw = np.zeros(m)
+        tr_wkwk = np.zeros((m, m))
+        cross = np.zeros((m, m))
+        for yb, ks, winv, wb in parts:
+            py = winv @ yb - wb * beta  # (P y) on this block
+            wk = [winv @ k for k in ks]
+            kw = [k @ wb for k in ks]
+            for a in range(m):
+                score[a] += 0.5 * float(py @ ks[a] @ py)
+                tr_wk[a] += float(np.trace(wk[a]))
+                wkw[a] += float(wb @ kw[a])
+                for b in range(a, m):
+                    tr_wkwk[a, b] += float(np.sum(wk[a] * wk[b].T))
+                    cross[a, b] += float(kw[a] @ winv @ kw[b])
+        tr_wkwk = np.triu(tr_wkwk) + np.triu(tr_wkwk, 1).T
+        cross = np.triu(cross) + np.triu(cross, 1).T
+        score -= 0.5 * (tr_wk - wkw / s)
+        info = 0.5 * (tr_wkwk - 2.0 * cross / s + np.outer(wkw, wkw) / s**2)
+        return loglik, score, info
 
-    theta = np.maximum(np.asarray(start, dtype=float), 1e-6 * scale)
-    p_mat, loglik = p_matrix(theta)
-    converged = False
-    for _ in range(200):
-        py = p_mat @ y
-        pk = [p_mat @ k for k in kernels]
-        score = np.array(
-            [0.5 * (py @ k @ py - np.trace(q)) for k, q in zip(kernels, pk, strict=True)]
-        )
-        info = np.array([[0.5 * np.sum(a * b.T) for b in pk] for a in pk])
-        free = ~((theta <= 0.0) & (score <= 0.0))
-        free[-1] = True
-        step = np.zeros(m)
-        try:
-            step[free] = np.linalg.solve(info[np.ix_(free, free)], score[free])
-        except np.linalg.LinAlgError:
-            break
-        new = np.maximum(theta + step, 0.0)
-        new[-1] = max(new[-1], 1e-12 * scale)
-        for _half in range(30):
+    def climb(theta0: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, bool]:
+        theta = theta0.copy()
+        loglik, score, info = evaluate(theta, derivatives=True)
+        for _ in range(200):
+            free = ~((theta <= 0.0) & (score <= 0.0))
+            free[-1] = True
+            step = np.zeros(m)
             try:
-                p_new, ll_new = p_matrix(new)
+                step[free] = np.linalg.solve(info[np.ix_(free, free)], score[free])
             except np.linalg.LinAlgError:
-                ll_new = -np.inf
-            if ll_new >= loglik - 1e-12 * abs(loglik):
-                break
-            new = 0.5 * (new + theta)
-        else:
-            break
-        change = float(np.max(np.abs(new - theta))) / max(float(theta.sum()), 1e-300)
-        theta, p_mat, loglik = new, p_new, ll_new
-        if change < 1e-10:
-            converged = True
-            break
-    pk = [p_mat @ k for k in kernels]
-    info = np.array([[0.5 * np.sum(a * b.T) for b in pk] for a in pk])
+                return theta, loglik, False
+            if 0.5 * float(step @ score) < 1e-10:  # predicted gain of the Newton step: optimum
+                return theta, loglik, True
+            target = theta + step
+            candidates = [np.maximum(target, 0.0)]
+            if np.any(target < 0.0):  # active-set move: the violated components to the bound
+                pinned = theta.copy()
+                pinned[target < 0.0] = 0.0
+                candidates.append(pinned)
+            accepted = None
+            for cand in candidates:
+                new = cand.copy()
+                new[-1] = max(new[-1], 1e-12 * scale)
+                for _half in range(30):
+                    try:
+                        ll_new = evaluate(new, derivatives=False)[0]
+                    except np.linalg.LinAlgError:
+                        ll_new = -np.inf
+                    if ll_new >= loglik - 1e-12 * abs(loglik):
+                        accepted = new
+                        break
+                    new = 0.5 * (new + theta)
+                if accepted is not None:
+                    break
+            if accepted is None:
+                return theta, loglik, False
+            change = float(np.max(np.abs(accepted - theta))) / max(float(theta.sum()), 1e-300)
+            theta = accepted
+            loglik, score, info = evaluate(theta, derivatives=True)
+            if change < 1e-10:
+                return theta, loglik, True
+        return theta, loglik, False
+
+    # Two starts (the moment estimates and an equal split) and the higher likelihood wins.
+    best: tuple[NDArray[np.float64], float, bool] | None = None
+    for theta0 in (
+        np.maximum(np.asarray(start, dtype=float), 1e-6 * scale),
+        np.full(m, scale / m),
+    ):
+        found = climb(theta0)
+        if best is None or found[1] > best[1] + 1e-9 * abs(best[1]):
+            best = found
+    assert best is not None
+    theta, _, converged = best
+    info = evaluate(theta, derivatives=True)[2]
+    cov: NDArray[np.float64] | None
     try:
-        cov = np.linalg.inv(info)
+        cov = np.asarray(np.linalg.inv(info), dtype=float)
     except np.linalg.LinAlgError:
         cov = None
-    return theta, cov, converged
+    return np.asarray(theta, dtype=float), cov, converged
 
 
 def analyze_nested_variance(
