@@ -496,19 +496,21 @@ def _solve_lm(
     z: FloatArray,
     valid: NDArray[np.bool_],
     residual: str,
-    scale: FloatArray,
     loss: str,
     max_iter: int,
-) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.int64], FloatArray, FloatArray]:
-    """Minimize Σ ρ(e/scale) by IRLS-weighted Levenberg–Marquardt on every row at once.
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.int64], FloatArray, FloatArray, FloatArray]:
+    """Minimize Σ ρ(e/s) by IRLS-weighted Levenberg–Marquardt on every row at once.
 
-    Returns the parameters, a converged flag, iteration counts, and the residuals and
-    Jacobian at the returned parameters.
+    The scale s is 1.4826·MAD of the residuals at the start, fixed during the iteration.
+    Returns the parameters, a converged flag, iteration counts, the residuals and Jacobian at
+    the returned parameters, and s.
     """
     m = len(p)
     lam = np.full(m, 1e-3)
     e, jac = _model(p, x, z, residual)
     assert jac is not None
+    scale = _MAD * _masked_median(np.abs(e), valid)
+    scale = np.maximum(np.where(np.isfinite(scale), scale, 1.0), 1e-9 * (1.0 + np.abs(p[:, 2])))
     sc = scale[:, None]
     cost = np.where(valid, _rho(e / sc, loss), 0.0).sum(axis=1)
     done = np.zeros(m, dtype=bool)
@@ -566,7 +568,7 @@ def _solve_lm(
         lam[worse] *= 8.0
         done[worse] |= lam[worse] > 1e10
     converged = done & (lam <= 1e10)
-    return p, converged, iters, e, jac
+    return p, converged, iters, e, jac, scale
 
 
 def _covariance(
@@ -604,15 +606,6 @@ def _covariance(
     return cov, np.where(valid, e, np.nan), w
 
 
-def _robust_scale(
-    p: FloatArray, x: FloatArray, z: FloatArray, valid: NDArray[np.bool_], residual: str
-) -> FloatArray:
-    """1.4826·MAD of the residuals per row, floored to stay positive."""
-    e, _ = _model(p, x, z, residual, want_jac=False)
-    s = _MAD * _masked_median(np.abs(e), valid)
-    return np.maximum(np.where(np.isfinite(s), s, 1.0), 1e-9 * (1.0 + np.abs(p[:, 2])))
-
-
 def _fit_global_batch(
     x: FloatArray, z: FloatArray, valid: NDArray[np.bool_], residual: str, *, max_iter: int = 40
 ) -> _BatchFit:
@@ -645,17 +638,14 @@ def _fit_global_batch(
         p = start[rows].copy()
         xr, zr, vr = x[rows], z[rows], valid[rows]
         xcr, zcr, vcr = xc[rows], zc[rows], vc[rows]
-        s = _robust_scale(p, xcr, zcr, vcr, residual)
-        p, _, it_r, _, _ = _solve_lm(p, xcr, zcr, vcr, residual, s, "huber", max_iter)
+        p, _, it_r, _, _, s = _solve_lm(p, xcr, zcr, vcr, residual, "huber", max_iter)
         if d > 1:
-            s = _robust_scale(p, xcr, zcr, vcr, residual)
-            p, _, it2, _, _ = _solve_lm(p, xcr, zcr, vcr, residual, s, "tukey", max_iter)
+            p, _, it2, _, _, s = _solve_lm(p, xcr, zcr, vcr, residual, "tukey", max_iter)
             it_r = it_r + it2
         c_r = np.zeros(len(rows), dtype=bool)
         e = jac = np.zeros(0)
         for _stage in range(1 if d > 1 else 2):
-            s = _robust_scale(p, xr, zr, vr, residual)
-            p, c_r, it2, e, jac = _solve_lm(p, xr, zr, vr, residual, s, "tukey", max_iter)
+            p, c_r, it2, e, jac, s = _solve_lm(p, xr, zr, vr, residual, "tukey", max_iter)
             it_r = it_r + it2
         # Compare starts on one scale: the final robust scale.
         c_val = np.where(vr, _rho(e / s[:, None], "tukey"), 0.0).sum(axis=1) * s**2
@@ -804,32 +794,30 @@ def _form_factors(
     lo, hi = 0.05 * s_start, 20.0 * s_start + 1e-6
     ok = np.ones(len(p), dtype=bool)
     jac = np.zeros((len(p), 2, width))
-    # Robust scale: the noise found by the circle stage (its faces fit the data either way).
-    sc = np.maximum(fit.scale, 1e-7 * (1.0 + r))[:, None]
+    floor = np.maximum(fit.scale, 1e-7 * (1.0 + r))[:, None]
+    sh_b = np.sin(0.5 * beta)[:, None]
 
-    def resid(qq: FloatArray) -> FloatArray:
-        return np.where(mask, _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab), 0.0)
+    def evaluate(qq: FloatArray, out: FloatArray) -> FloatArray:
+        """Residuals at ``qq``; the Jacobian goes to ``out`` (both zero off the mask)."""
+        ee = _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab, jac_out=out)
+        out *= mask[:, None, :]
+        return np.where(mask, ee, 0.0)
 
-    def linearize(qq: FloatArray, base: FloatArray) -> None:
-        _conic_residuals(qq[:, 0], qq[:, 1], xq, zq, beta, lab, jac_out=jac)
-        jac[~np.broadcast_to(mask[:, None, :], jac.shape)] = 0.0
+    def scale_of(ee: FloatArray, qq: FloatArray) -> FloatArray:
+        """Tukey scale: the circle stage's noise, or the spread of the residuals on the hone
+        while the conic still misses it (so a K ≠ 1 hone is not rejected as outliers)."""
+        zone = mask & (xq >= -qq[:, 0:1] * sh_b) & (xq <= qq[:, 1:2] * sh_b)
+        spread = _MAD * _masked_median(np.abs(ee), zone)
+        return np.maximum(floor, np.where(np.isfinite(spread), spread, 0.0)[:, None])
 
-    def robust_cost(ee: FloatArray, loss: str) -> FloatArray:
-        return np.where(mask, _rho(ee / sc, loss), 0.0).sum(axis=1)
-
-    # Huber from the circle's form factors (it never rejects the hone points a circle misses),
-    # then Tukey's bisquare to drop spikes.
-    loss = "huber"
-    e = resid(q)
-    cost = robust_cost(e, loss)
-    w = np.where(mask, 1.0, 0.0)
+    jac_t = np.zeros_like(jac)
+    e = evaluate(q, jac)
+    sc = scale_of(e, q)
     shrink = np.ones(len(p))
-    for it in range(30):
-        if loss == "huber" and it == 8:  # a rough Huber start is enough for the bisquare
-            loss = "tukey"
-            cost = robust_cost(e, loss)
-        w = np.where(mask, _weight(e / sc, loss), 0.0)
-        linearize(q, e)
+    for _ in range(30):
+        sc = scale_of(e, q)
+        cost = np.where(mask, _rho(e / sc, "tukey"), 0.0).sum(axis=1)
+        w = np.where(mask, _weight(e / sc, "tukey"), 0.0)
         jw = jac * w[:, None, :]
         a_mat = np.matmul(jw, jac.transpose(0, 2, 1)) + 1e-12 * np.eye(2)
         g = np.matmul(jw, e[..., None])[..., 0]
@@ -838,21 +826,17 @@ def _form_factors(
             se_q = np.sqrt(np.abs(np.diagonal(_inv(a_mat), axis1=1, axis2=2))) * sc
         step = np.clip(step * shrink[:, None], -0.5 * q, 0.5 * q)
         trial = np.clip(q + step, lo[:, None], hi[:, None])
-        et = resid(trial)
-        ct = robust_cost(et, loss)
+        et = evaluate(trial, jac_t)
+        ct = np.where(mask, _rho(et / sc, "tukey"), 0.0).sum(axis=1)
         better = ct <= cost
         q = np.where(better[:, None], trial, q)
         e = np.where(better[:, None], et, e)
-        cost = np.where(better, ct, cost)
+        jac = np.where(better[:, None, None], jac_t, jac)
         shrink = np.where(better, np.minimum(1.0, 2.0 * shrink), 0.25 * shrink)
         if np.all((np.abs(step) <= 1e-2 * se_q) | (np.abs(step) <= 1e-9 * (1.0 + q))):
-            if loss == "tukey":
-                break
-            loss = "tukey"
-            cost = robust_cost(e, loss)
+            break
     w = np.where(mask, _weight(e / sc, "tukey"), 0.0)
-    # The Jacobian of the last linearization (the final step is below 1 % of the standard
-    # errors) gives the covariance.
+    # The Jacobian at the final estimate gives the covariance.
     jw = jac * w[:, None, :]
     a_mat = np.matmul(jw, jac.transpose(0, 2, 1))
     n_eff = (w > 0).sum(axis=1)
