@@ -854,7 +854,7 @@ def optimize_design(
     theta_max_deg : float
         Largest allowed approach angle [deg].
     alpha_deg : float, optional
-        Facet angle [deg]; default the smallest feasible one rounded up to 0.5°, plus 0.5°.
+        Facet angle [deg]; default α_min rounded up to the next multiple of 0.5°.
     geometry : {"corner", "pyramid"}
         Artifact geometry (ignored when ``normals`` is given).
     normals : array_like, shape (m, 3), optional
