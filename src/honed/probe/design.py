@@ -948,18 +948,29 @@ def optimize_design(
         return n @ -a - cos_max  # ≥ 0 ⇔ θ_j ≤ θ_max
 
     bounds = [(-np.pi / 2, np.pi / 2)] * 2 + [(np.log(0.02), np.log(3.0))] * m
-    res = optimize.minimize(
-        objective,
-        x0,
-        method="SLSQP",
-        bounds=bounds,
-        constraints=[{"type": "ineq", "fun": constraint}],
-        options={"maxiter": 200, "ftol": 1e-10},
-    )
-    x = res.x if np.all(constraint(res.x) >= -1e-7) else x0
-    best = evaluate(x)
-    if best.criterion(criterion) > baseline.criterion(criterion):
-        x, best = x0, baseline
+    # The equal-angle start is a stationary point of symmetric designs: also start from small
+    # tilts in three directions and keep the best feasible optimum.
+    starts = [x0] + [
+        np.concatenate([0.05 * np.array([np.cos(phi), np.sin(phi)]), np.zeros(m)])
+        for phi in np.radians([0.0, 120.0, 240.0])
+    ]
+    x, best, converged, message = x0, baseline, True, "baseline kept"
+    for start in starts:
+        if np.any(constraint(start) < 0):
+            continue
+        res = optimize.minimize(
+            objective,
+            start,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "ineq", "fun": constraint}],
+            options={"maxiter": 200, "ftol": 1e-10},
+        )
+        if not np.all(constraint(res.x) >= -1e-7):
+            continue
+        candidate = evaluate(res.x)
+        if candidate.criterion(criterion) < best.criterion(criterion):
+            x, best, converged, message = res.x, candidate, bool(res.success), str(res.message)
     return OptimizedDesign(
         criterion=criterion,
         theta_max_deg=float(theta_max),
@@ -971,6 +982,6 @@ def optimize_design(
         baseline=baseline,
         improvement=float(baseline.criterion(criterion) / best.criterion(criterion)),
         spread=np.exp(x[2:]),
-        converged=bool(res.success),
-        message=str(res.message),
+        converged=converged,
+        message=message,
     )
