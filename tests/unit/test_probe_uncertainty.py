@@ -346,3 +346,14 @@ def test_monte_carlo_reports_singular_trials(monkeypatch):
     monkeypatch.setattr(unc, "simulate_trials", broken)
     with pytest.raises(DegenerateError, match="1 of 20 Monte Carlo trials gave a singular"):
         unc.run_monte_carlo(plan, trials=20, seed=0, chunk_size=30)
+
+
+def test_chunk_function_pickles_for_a_cluster():
+    import functools
+    import pickle
+
+    meas, art, _ = experiment(k=4)
+    plan = plan_monte_carlo(meas, art, sigma_gamma=0.002, sigma_quill=0.001)
+    func = pickle.loads(pickle.dumps(functools.partial(simulate_trials, plan)))
+    seed = np.random.SeedSequence(3)
+    np.testing.assert_array_equal(func(7, seed), simulate_trials(plan, 7, seed))
