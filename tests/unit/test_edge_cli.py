@@ -149,6 +149,7 @@ def test_bad_input_gives_one_line_errors(
         "insert,edge,position,radius_um\nA,1,0,40\nA,1,0,41\nB,1,0,42\nB,1,0,43\n", encoding="utf-8"
     )
     _one_line_error(capsys, ["edge", "variability", str(one_edge)], "has only one edge")
+    _one_line_error(capsys, ["edge", "variability", str(one_edge)], f"{one_edge}: insert 'A'")
     bad = tmp_path / "bad.csv"
     bad.write_text(
         "insert,edge,position,radius_um\nA,1,0,0.04\nA,2,0,0.041\nB,1,0,0.05\n", encoding="utf-8"

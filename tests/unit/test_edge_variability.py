@@ -274,6 +274,8 @@ def test_errors_nested():
         analyze_nested_variance([-1.0, *HAND_R[1:]], insert=HAND_INS, edge=HAND_EDGE)
     with pytest.raises(InputError, match="radius_um has 1 non-finite"):
         analyze_nested_variance([np.nan, *HAND_R[1:]], insert=HAND_INS, edge=HAND_EDGE)
+    with pytest.raises(DegenerateError, match="all 12 radii are equal \\(40 µm\\)"):
+        analyze_nested_variance([40.0] * 12, insert=HAND_INS, edge=HAND_EDGE)
     with pytest.raises(DegenerateError, match="need at least 2 inserts"):
         analyze_nested_variance(HAND_R[:6], insert=HAND_INS[:6], edge=HAND_EDGE[:6])
     with pytest.raises(DegenerateError, match="insert 'B' has only one edge"):

@@ -20,7 +20,7 @@ from honed.edge.variability import (
     fit_along_edge,
     fit_corner_model,
 )
-from honed.errors import HonedWarning, InputError
+from honed.errors import DegenerateError, HonedWarning, InputError
 from honed.io.edge import RadiiTable, read_forces, read_radii, write_forces, write_radii
 from honed.report import Section, Text
 
@@ -172,7 +172,7 @@ def variability(
             sub = table if table.set is None else table.select(np.asarray(table.set == name))
             try:
                 kind, res = _analyze_radii(sub, analysis.value, replicate.value, nominals.get(name))
-            except InputError as exc:
+            except (InputError, DegenerateError) as exc:
                 prefix = f"set {name}: " if name else ""
                 raise type(exc)(f"{radii}: {prefix}{exc}") from None
             results.append((name, kind, res))
@@ -250,7 +250,7 @@ def forces(
                 predict_radius_um=predict_radius,
                 radius_stderr_um=radius_stderr,
             )
-        except InputError as exc:
+        except (InputError, DegenerateError) as exc:
             raise type(exc)(f"{forces_csv}: {exc}") from None
     payload = {"file": str(forces_csv), **res.to_dict()}
 

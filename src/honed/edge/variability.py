@@ -355,6 +355,11 @@ def _radii(radius_um: ArrayLike) -> NDArray[np.float64]:
         raise InputError(
             f"radius_um must be positive; entry {i} is {y[i]:g} µm; check the radius column"
         )
+    if y.shape[0] > 1 and float(np.ptp(y)) == 0.0:
+        raise DegenerateError(
+            f"all {y.shape[0]} radii are equal ({y[0]:g} µm), so there is no variation to "
+            "analyse; check that the radius column holds the measured values"
+        )
     return y
 
 
@@ -927,7 +932,7 @@ def _parabola(edge: str, x: NDArray[np.float64], y: NDArray[np.float64]) -> Edge
         sd = float(np.sqrt(s2))
         cov = s2 * np.linalg.inv(design.T @ design)
         se = tuple(float(np.sqrt(c)) for c in np.diag(cov))  # type: ignore[assignment]
-        f, p = _f_test((tss - rss) / 2.0, s2, 2.0, float(df_res))
+        f, p = _f_test(max(tss - rss, 0.0) / 2.0, s2, 2.0, float(df_res))
         if cov[2, 2] > 0:
             p_curv = float(2.0 * stats.t.sf(abs(coef[2]) / np.sqrt(cov[2, 2]), df_res))
     vertex = float(-coef[1] / (2.0 * coef[2])) if coef[2] != 0 else None
@@ -1035,7 +1040,7 @@ def fit_along_edge(
     s2 = rss / df_res
     cov = s2 * np.linalg.pinv(design.T @ design)
     b1, b2 = float(coef[-2]), float(coef[-1])
-    f, p = _f_test((rss0 - rss) / (rank - rank0), s2, float(rank - rank0), float(df_res))
+    f, p = _f_test(max(rss0 - rss, 0.0) / (rank - rank0), s2, float(rank - rank0), float(df_res))
     p_curv = float(2.0 * stats.t.sf(abs(b2) / np.sqrt(cov[-1, -1]), df_res))
     tss = float(np.sum((y - y.mean()) ** 2))
     pooled = EdgeParabola(
