@@ -126,3 +126,13 @@ def test_bad_positions_and_missing_file(tmp_path: Path, capsys: pytest.CaptureFi
     assert "--positions must be" in capsys.readouterr().err
     assert main(["edge", "radius", str(tmp_path / "none.csv")]) == 1
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_demo_sections(tmp_path: Path) -> None:
+    from honed.cli.edge_radius import demo_sections
+
+    sections = demo_sections(tmp_path)
+    assert sections[0].title == "Hone radius from profiles"
+    files = sorted(p.name for p in (tmp_path / "edge" / "profiles").iterdir())
+    assert files == ["asymmetric.csv", "circular.x3p", "noisy.csv"]
+    assert main(["edge", "radius", str(tmp_path / "edge" / "profiles"), "--json"]) == 0

@@ -20,9 +20,10 @@ from honed.cli._common import (
     emit,
     progress,
 )
+from honed.edge.profile import Profile
 from honed.errors import HonedWarning, InputError
 
-__all__ = ["radius", "radius_records"]
+__all__ = ["demo_sections", "radius", "radius_records"]
 
 CHUNK = 64
 """Profiles fitted together per progress step."""
@@ -179,7 +180,7 @@ def radius(
         )
         return
     from honed.cli._batch import expand_inputs
-    from honed.edge.profile import Profile, Surface, extract_edge_profiles
+    from honed.edge.profile import Surface, extract_edge_profiles
     from honed.edge.radius import measure_edge_radii
     from honed.io.profiles import read_profile_file
 
@@ -238,3 +239,62 @@ def radius(
         report_title="honed edge radius",
         sections=sections,
     )
+
+
+def demo_sections(out_dir: Path) -> list[Any]:
+    """Demo: three synthetic profiles (circular, asymmetric, noisy with spikes and dropouts).
+
+    Writes them under ``out_dir/edge/profiles`` (CSV and X3P) and returns the report section
+    of ``honed edge radius`` on them (for :func:`honed.cli.edge.demo_sections`).
+    """
+    from honed.edge.radius import measure_edge_radii
+    from honed.edge.synthetic import synthesize_edge_profile
+    from honed.io.profiles import write_profile_csv
+    from honed.io.x3p import write_x3p
+    from honed.report import Text
+    from honed.report.edge_radius import edge_radius_sections
+
+    folder = out_dir / "edge" / "profiles"
+    cases = [
+        ("circular.x3p", {"radius_um": 50.8, "wedge_angle_deg": 79.0, "noise_um": 0.05}),
+        (
+            "asymmetric.csv",
+            {"radius_um": 40.0, "wedge_angle_deg": 79.0, "k_factor": 1.6, "noise_um": 0.05},
+        ),
+        (
+            "noisy.csv",
+            {
+                "radius_um": 25.0,
+                "wedge_angle_deg": 70.0,
+                "noise_um": 0.25,
+                "spike_fraction": 0.02,
+                "tilt_deg": 8.0,
+                "dropout_slope_deg": 52.0,
+                "dropout_probability": 0.5,
+            },
+        ),
+    ]
+    names, profiles = [], []
+    for i, (name, kwargs) in enumerate(cases):
+        prof, _ = synthesize_edge_profile(rng=20 + i, **kwargs)  # type: ignore[arg-type]
+        prof = Profile(x=prof.x, z=prof.z, source=name)
+        if name.endswith(".x3p"):
+            write_x3p(folder / name, prof)
+        else:
+            write_profile_csv(folder / name, prof)
+        names.append(f"edge/profiles/{name}")
+        profiles.append(prof)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HonedWarning)
+        results = measure_edge_radii(profiles)
+    sections = edge_radius_sections(names, profiles, results)
+    intro = Text(
+        "Synthetic profiles with known truth: a circular hone r = 50.8 µm (X3P), an asymmetric "
+        "conic hone K = 1.6 (S̄ of a 40 µm circle), and a 25 µm hone with σz = 0.25 µm, 2 % "
+        "spikes, 8° tilt and dropouts on slopes over 52°. Regenerate: honed edge radius "
+        "edge/profiles --report radius.html"
+    )
+    sections[0] = type(sections[0])(
+        "Hone radius from profiles", [intro, *sections[0].blocks], level=3
+    )
+    return sections
