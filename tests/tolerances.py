@@ -124,3 +124,19 @@ EDGE_FORM_FACTOR_RTOL = 0.03
 # the reported standard error within ±25 % of the observed spread.
 EDGE_RADIUS_BIAS_PCT = 1.0
 EDGE_STDERR_RATIO_RANGE = (0.75, 1.25)
+# Simulated Schimmel study (tests/reference/test_schimmel.py): one realisation of a random study
+# against the paper's rounded statements.
+# A set mean is within this many standard errors of the paper's offset (3 SE: 0.3 % two-sided).
+EDGE_SET_MEAN_SE = 3.0
+# Scale statistics (mean absolute deviation, IQR) from 8 clustered inserts: relative standard
+# error ~15-20 %, so about 2 standard errors.
+EDGE_SCALE_RTOL = 0.35
+EDGE_IQR_RTOL = 0.40
+# Largest distance from nominal to one of 8 insert-mean limits: an extreme value whose spread
+# across simulated studies is ~4 µm.
+EDGE_EXTREME_ATOL_UM = 7.0
+# Mean R² of 12 five-point parabolas: each R² has sd ~0.25, so 2 standard errors of the mean.
+EDGE_MEAN_R2_ATOL = 0.15
+# Median P-value over 300 simulated studies within this factor of the paper's P (Monte Carlo
+# error of the median ~15 %; the factor states "typical", not "equal").
+EDGE_P_MEDIAN_FACTOR = 2.0

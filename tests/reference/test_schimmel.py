@@ -18,6 +18,14 @@ from honed.edge.study import (
     simulate_schimmel_study,
 )
 from honed.edge.variability import fit_along_edge
+from tests.tolerances import (
+    EDGE_EXTREME_ATOL_UM,
+    EDGE_IQR_RTOL,
+    EDGE_MEAN_R2_ATOL,
+    EDGE_P_MEDIAN_FACTOR,
+    EDGE_SCALE_RTOL,
+    EDGE_SET_MEAN_SE,
+)
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +62,7 @@ def test_set_means_below_nominal(analysis, name, paper_below):
     t = SET_TRUTH[name]
     se = np.sqrt(t.sd_insert_um**2 / 8 + t.sd_edge_um**2 / 24 + t.sd_site_um**2 / 72)
     below = analysis.set_statistics[name]["below_nominal_um"]
-    assert below == pytest.approx(paper_below, abs=3 * se)
+    assert below == pytest.approx(paper_below, abs=EDGE_SET_MEAN_SE * se)
 
 
 @pytest.mark.parametrize(
@@ -67,8 +75,8 @@ def test_variation_about_the_mean_and_middle_half(analysis, name, paper_var, pap
     # MAD/IQR = 0.80/1.35).  Tolerance 35 % / 40 %: a scale estimate from 8 clustered inserts has a
     # relative standard error of ~15-20 %.
     st = analysis.set_statistics[name]
-    assert st["mean_abs_deviation_um"] == pytest.approx(paper_var, rel=0.35)
-    assert st["iqr_um"] == pytest.approx(paper_iqr, rel=0.40)
+    assert st["mean_abs_deviation_um"] == pytest.approx(paper_var, rel=EDGE_SCALE_RTOL)
+    assert st["iqr_um"] == pytest.approx(paper_iqr, rel=EDGE_IQR_RTOL)
 
 
 def test_set_b_nested_p_values_are_typical_of_the_simulated_truth():
@@ -78,8 +86,9 @@ def test_set_b_nested_p_values_are_typical_of_the_simulated_truth():
     # 300 simulated studies: within a factor 2 of the paper's (the Monte Carlo error of the
     # median is ~15 %).
     b = simulate_nested_p_values("B", n_trials=300, rng=11)
-    assert 0.012 <= b["insert_p50"] <= 0.048
-    assert 0.007 <= b["edge_p50"] <= 0.028
+    k = EDGE_P_MEDIAN_FACTOR
+    assert 0.024 / k <= b["insert_p50"] <= 0.024 * k
+    assert 0.014 / k <= b["edge_p50"] <= 0.014 * k
     for name in ("A", "C"):
         q = simulate_nested_p_values(name, n_trials=150, rng=12)
         assert q["insert_p50"] < b["insert_p50"] and q["edge_p50"] < b["edge_p50"]
@@ -90,7 +99,7 @@ def test_insert_mean_bands_off_nominal_by_22_um(analysis):
     # could be off by as much as 22 µm".  Ours: largest distance from 50.8 µm to an insert-mean
     # 95 % limit (8 inserts; the paper's "nine" contradicts its design of eight).  Tolerance
     # 7 µm: an extreme of 8 limits, whose spread across simulated studies is ~4 µm.
-    assert analysis.nested["A"].max_deviation_um == pytest.approx(22.0, abs=7.0)
+    assert analysis.nested["A"].max_deviation_um == pytest.approx(22.0, abs=EDGE_EXTREME_ATOL_UM)
 
 
 def test_edge_centre_lower_than_near_the_corners(analysis):
@@ -100,7 +109,7 @@ def test_edge_centre_lower_than_near_the_corners(analysis):
     edges = [e for a in analysis.along_edge.values() for e in a.edges]
     inside = [e.coefficients[2] > 0 and -6.7 < (e.vertex_mm or 99) < 7.8 for e in edges]
     assert sum(inside) >= 0.75 * len(edges)
-    assert np.mean([e.r_squared for e in edges]) == pytest.approx(0.60, abs=0.15)
+    assert np.mean([e.r_squared for e in edges]) == pytest.approx(0.60, abs=EDGE_MEAN_R2_ATOL)
 
 
 def test_location_is_significant_along_the_edge(study):
