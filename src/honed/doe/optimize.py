@@ -32,6 +32,7 @@ import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +42,8 @@ from honed._results import Result
 from honed._validation import as_rng, warn
 from honed.doe.designs import FactorBounds, _check_factors
 from honed.doe.desirability import DesirabilityGoal
+from honed.doe.expressions import Expression, Polynomial
+from honed.doe.rsm import ResponseSurfaceFit
 from honed.errors import DegenerateError, InputError
 
 __all__ = [
@@ -140,6 +143,7 @@ class _Problem:
         self.span = high - low
         self.response_names = tuple(responses)
         self.functions = tuple(responses.values())
+        self._batch = _polynomial_batch(self.functions, names)
         self.goal_names = tuple(goals)
         self.goals = tuple(goals.values())
         self.goal_index = [self.response_names.index(g) for g in self.goal_names]
@@ -158,18 +162,28 @@ class _Problem:
     def responses(self, z: FloatArray) -> FloatArray:
         x = self.natural(z)
         self.n_evaluations += x.shape[0]
+        if self._batch is not None:
+            exps, coefs = self._batch
+            top = int(exps.max()) if exps.size else 0
+            features = np.ones((x.shape[0], exps.shape[0]))
+            for j in range(x.shape[1]):
+                if not exps[:, j].any():
+                    continue
+                powers = x[:, j : j + 1] ** np.arange(top + 1)
+                features *= powers[:, exps[:, j]]
+            return features @ coefs
         with np.errstate(all="ignore"):
             cols = [np.asarray(f(x), dtype=float).reshape(-1) for f in self.functions]
         out = np.column_stack(cols) if cols else np.zeros((x.shape[0], 0))
         return np.where(np.isfinite(out), out, np.nan)
 
     def desirabilities(self, y: FloatArray) -> FloatArray:
-        cols = [
-            g.evaluate(np.nan_to_num(y[:, j], nan=-np.inf if g.goal == "maximize" else np.inf))
-            for g, j in zip(self.goals, self.goal_index, strict=True)
-        ]
-        d = np.column_stack(cols) if cols else np.ones((y.shape[0], 0))
-        return np.where(np.isnan(y[:, self.goal_index]), 0.0, d)
+        d = np.empty((y.shape[0], len(self.goals)))
+        for col, (g, j) in enumerate(zip(self.goals, self.goal_index, strict=True)):
+            u, s = g.ramp(y[:, j])
+            with np.errstate(invalid="ignore"):
+                d[:, col] = np.clip(u, 0.0, 1.0) ** s
+        return np.where(np.isnan(d), 0.0, d)
 
     def overall(self, d: FloatArray) -> FloatArray:
         with np.errstate(divide="ignore"):
@@ -185,14 +199,13 @@ class _Problem:
             cols.append(np.where(np.isfinite(yj), s, -1e12))
         return np.column_stack(cols) @ self.weights / self.weights.sum()
 
-    def piece_values(self, y: FloatArray) -> FloatArray:
-        """Smooth log of each ramp side (not capped at 0): the epigraph constraints."""
-        from honed.doe.desirability import _LOG_KNEE as knee
-
-        out = np.empty((y.shape[0], len(self.pieces)))
+    def piece_ramps(self, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Ramp position u of each side of each goal (d = u^s inside (0, 1)) and exponents."""
+        ramps = np.empty((y.shape[0], len(self.pieces)))
+        shapes = np.empty(len(self.pieces))
         for col, (i, side) in enumerate(self.pieces):
             g = self.goals[i]
-            yj = np.nan_to_num(y[:, self.goal_index[i]], nan=0.0)
+            yj = y[:, self.goal_index[i]]
             if g.goal == "maximize":
                 u, s = (yj - g.low) / (g.high - g.low), g.shape
             elif g.goal == "minimize":
@@ -203,10 +216,29 @@ class _Problem:
             else:
                 assert g.target is not None
                 u, s = (g.high - yj) / (g.high - g.target), g.shape_high
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inside = s * np.log(np.maximum(u, knee))
-            out[:, col] = np.where(u > knee, inside, s * (math.log(knee) + (u - knee) / knee))
-        return out
+            ramps[:, col] = u
+            shapes[col] = s
+        return ramps, shapes
+
+    def piece_values(self, y: FloatArray) -> FloatArray:
+        """Smooth log of each ramp side (not capped at 0): the epigraph constraints."""
+        from honed.doe.desirability import _LOG_KNEE as knee
+
+        u, s = self.piece_ramps(y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = s * np.log(np.maximum(u, knee))
+        return np.where(u > knee, inside, s * (math.log(knee) + (u - knee) / knee))
+
+    def margins(self) -> FloatArray:
+        """Ramp level each side is projected to: the middle of target bands, just inside
+        one-sided ramps."""
+        return np.array([0.9 if self.goals[i].goal == "target" else 0.02 for i, _ in self.pieces])
+
+    def log_overall(self, z: FloatArray) -> FloatArray:
+        """log D (``-inf`` where infeasible) at points ``z`` of the unit cube."""
+        d = self.desirabilities(self.responses(z))
+        with np.errstate(divide="ignore"):
+            return np.asarray(np.log(self.overall(d)), dtype=float)
 
     def describe(self, z: FloatArray) -> DesirabilityPoint:
         z = np.atleast_2d(z)
@@ -221,16 +253,183 @@ class _Problem:
         )
 
 
+def _as_polynomial(fn: object, names: tuple[str, ...]) -> Polynomial | None:
+    """The exact polynomial behind a response callable, when there is one."""
+    owner = getattr(fn, "__self__", fn)
+    poly: Any = None
+    if isinstance(owner, Polynomial):
+        poly = owner
+    elif isinstance(owner, Expression):
+        poly = owner.polynomial
+    elif isinstance(owner, ResponseSurfaceFit):
+        poly = owner.polynomial
+    if isinstance(poly, Polynomial) and poly.names == names:
+        return poly
+    return None
+
+
+def _polynomial_batch(
+    functions: Sequence[object], names: tuple[str, ...]
+) -> tuple[NDArray[np.int64], FloatArray] | None:
+    """Exponents (monomials x factors) and coefficients (monomials x responses) when every
+    response is a polynomial: all responses then cost one matrix product per batch."""
+    polys = [_as_polynomial(f, names) for f in functions]
+    if not polys or any(p is None for p in polys):
+        return None
+    monomials = sorted({m for p in polys if p is not None for m in p.terms})
+    index = {m: i for i, m in enumerate(monomials)}
+    coefs = np.zeros((len(monomials), len(polys)))
+    for col, p in enumerate(polys):
+        assert p is not None
+        for m, c in p.terms.items():
+            coefs[index[m], col] = c
+    return np.array(monomials, dtype=np.int64).reshape(len(monomials), len(names)), coefs
+
+
 def _distinct(
     order: Sequence[int] | NDArray[np.intp], z: FloatArray, count: int, separation: float
 ) -> list[int]:
+    """The first ``count`` entries of ``order`` at least ``separation`` apart (max-norm)."""
     chosen: list[int] = []
-    for i in order:
-        if all(np.max(np.abs(z[i] - z[j])) > separation for j in chosen):
-            chosen.append(int(i))
-            if len(chosen) >= count:
-                break
+    points = z[np.asarray(order, dtype=np.intp)]
+    alive = np.ones(len(points), dtype=bool)
+    for pos in range(len(points)):
+        if not alive[pos]:
+            continue
+        chosen.append(int(order[pos]))
+        if len(chosen) >= count:
+            break
+        alive &= np.max(np.abs(points - points[pos]), axis=1) > separation
     return chosen
+
+
+def _project(
+    problem: _Problem,
+    z: FloatArray,
+    free: NDArray[np.bool_],
+    *,
+    iterations: int = 8,
+    step: float = 1e-6,
+) -> FloatArray:
+    """Batched Gauss-Newton projection of points onto the feasible region.
+
+    Each side of each goal whose ramp position u is below its margin (``margins()``) is
+    linearized and the minimum-norm step that lifts it to the margin is taken (free
+    coordinates only, clipped to the box).  Thin target bands are reached in a few steps.
+    """
+    z = np.array(z, dtype=float, copy=True)
+    m, k = z.shape
+    idx = np.flatnonzero(free)
+    margin = problem.margins()
+    for _ in range(iterations):
+        batch = np.repeat(z[:, None, :], idx.size + 1, axis=1)
+        h = np.where(z[:, idx] + step <= 1.0, step, -step)
+        for col, j in enumerate(idx):
+            batch[:, col + 1, j] += h[:, col]
+        u, _ = problem.piece_ramps(problem.responses(batch.reshape(-1, k)))
+        u = u.reshape(m, idx.size + 1, -1)
+        base = u[:, 0, :]
+        jac = np.transpose((u[:, 1:, :] - base[:, None, :]) / h[:, :, None], (0, 2, 1))
+        deficit = np.maximum(margin - base, 0.0)
+        deficit = np.where(np.isfinite(deficit), deficit, 0.0)
+        if not np.any(deficit > 1e-9):
+            break
+        active = (deficit > 0)[:, :, None]
+        J = np.where(active & np.isfinite(jac), jac, 0.0)
+        gram = J @ np.transpose(J, (0, 2, 1)) + 1e-12 * np.eye(J.shape[1])[None]
+        lam = np.linalg.solve(gram, deficit[:, :, None])
+        delta = (np.transpose(J, (0, 2, 1)) @ lam)[:, :, 0]
+        norm = np.linalg.norm(delta, axis=1, keepdims=True)
+        delta = np.where(norm > 0.5, delta * 0.5 / np.maximum(norm, 1e-300), delta)
+        z[:, idx] = np.clip(z[:, idx] + delta, 0.0, 1.0)
+    return z
+
+
+def _score(problem: _Problem, z: FloatArray) -> FloatArray:
+    """log D where feasible, else the C¹-extended surrogate (always finite, ranks both)."""
+    y = problem.responses(z)
+    D = problem.overall(problem.desirabilities(y))
+    with np.errstate(divide="ignore"):
+        return np.where(D > 0, np.log(np.where(D > 0, D, 1.0)), problem.surrogate(y))
+
+
+def _spread(points: FloatArray, pool: NDArray[np.intp], chosen: list[int], count: int) -> list[int]:
+    """Farthest-point selection of ``count`` more points from ``pool`` (exploration)."""
+    if count <= 0 or pool.size == 0:
+        return []
+    candidates = points[pool]
+    if chosen:
+        dist = np.min(
+            np.max(np.abs(candidates[:, None, :] - points[chosen][None, :, :]), axis=2), axis=1
+        )
+    else:
+        dist = np.full(pool.size, np.inf)
+    out: list[int] = []
+    for _ in range(min(count, pool.size)):
+        i = int(np.argmax(dist))
+        if dist[i] <= 0:
+            break
+        out.append(int(pool[i]))
+        dist = np.minimum(dist, np.max(np.abs(candidates - candidates[i]), axis=1))
+    return out
+
+
+def _pattern_search(
+    problem: _Problem,
+    z: FloatArray,
+    free: NDArray[np.bool_],
+    generator: np.random.Generator,
+    *,
+    iterations: int = 20,
+    step: float = 1e-6,
+) -> tuple[FloatArray, FloatArray]:
+    """Batched gradient-projection ascent on the feasible region.
+
+    Target goals are treated as the manifold to stay on: the gradient of the one-sided goals'
+    smooth log-desirability is projected onto the tangent space of the target responses, a
+    step is taken along it (random where it vanishes), the point is re-projected onto the
+    bands (:func:`_project`) and kept if its score (log D, or the surrogate where D = 0)
+    improved.  Every candidate climbs its own basin at once.  Returns points and scores.
+    """
+    z = np.array(z, dtype=float, copy=True)
+    value = _score(problem, z)
+    m, k = z.shape
+    idx = np.flatnonzero(free)
+    kf = idx.size
+    radius = np.full(m, 0.05)
+    target_cols = [problem.goal_index[i] for i, g in enumerate(problem.goals) if g.goal == "target"]
+    others = [i for i, g in enumerate(problem.goals) if g.goal != "target"]
+    weights = problem.weights / problem.weights.sum()
+    for _ in range(iterations):
+        batch = np.repeat(z[:, None, :], kf + 1, axis=1)
+        h = np.where(z[:, idx] + step <= 1.0, step, -step)
+        for col, j in enumerate(idx):
+            batch[:, col + 1, j] += h[:, col]
+        y = problem.responses(batch.reshape(-1, k)).reshape(m, kf + 1, -1)
+        part = np.zeros((m, kf + 1))
+        for i in others:
+            g = problem.goals[i]
+            part += weights[i] * g.smooth_log(y[:, :, problem.goal_index[i]])
+        grad = (part[:, 1:] - part[:, :1]) / h
+        if target_cols:
+            J = (y[:, 1:, target_cols] - y[:, :1, target_cols]) / h[:, :, None]
+            J = np.transpose(np.where(np.isfinite(J), J, 0.0), (0, 2, 1))  # (m, targets, kf)
+            gram = J @ np.transpose(J, (0, 2, 1)) + 1e-12 * np.eye(len(target_cols))[None]
+            coef = np.linalg.solve(gram, (J @ grad[:, :, None]))
+            grad = grad - (np.transpose(J, (0, 2, 1)) @ coef)[:, :, 0]
+        norm = np.linalg.norm(grad, axis=1, keepdims=True)
+        random = generator.standard_normal((m, kf))
+        random /= np.linalg.norm(random, axis=1, keepdims=True)
+        direction = np.where(norm > 1e-12, grad / np.maximum(norm, 1e-300), random)
+        trial = z.copy()
+        trial[:, idx] = np.clip(z[:, idx] + radius[:, None] * direction, 0.0, 1.0)
+        trial = _project(problem, trial, free, iterations=3)
+        new = _score(problem, trial)
+        better = new > value
+        z[better] = trial[better]
+        value[better] = new[better]
+        radius = np.where(better, np.minimum(radius * 1.5, 0.25), np.maximum(radius * 0.5, 1e-4))
+    return z, value
 
 
 def _refine(
@@ -354,12 +553,12 @@ def evaluate_desirability(
 ) -> DesirabilityPoint:
     """Responses, individual d's and D at one factor setting (natural units).
 
-    Examples
-    --------
-    >>> from honed.doe.desirability import DesirabilityGoal
-    >>> goal = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=4.0)}
-    >>> evaluate_desirability({"a": 1.0}, {"y": lambda x: 2 * x[:, 0]}, goal, ["a"]).overall
-    0.5
+        Examples
+        --------
+        >>> from honed.doe.desirability import DesirabilityGoal
+        >>> goal = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=4.0)}
+        >>> evaluate_desirability({"a": 1.0}, {"y": lambda x: 2 * x[:, 0]}, goal, ["a"]).overall
+        0.5
     """
     missing = [n for n in factor_names if n not in point]
     if missing:
@@ -382,60 +581,68 @@ def optimize_desirability(
     *,
     steps: Mapping[str, float | None] | None = None,
     n_screen: int = 4096,
-    n_starts: int = 8,
+    n_starts: int = 6,
+    n_candidates: int = 128,
     n_alternatives: int = 5,
     max_enumeration: int = 2_000_000,
     rng: np.random.Generator | int | None = 0,
 ) -> DesirabilityOptimum:
     """Find the global maximum of the composite desirability D over the factor box.
 
-    Parameters
-    ----------
-    factors : mapping of str to (float, float)
-        Factor name -> (low, high) [factor units]: the search box.
-    responses : mapping of str to callable
-        Response name -> function of an ``(n, k)`` array of natural factor values (columns in
-        the order of ``factors``) returning ``n`` values, e.g. a fitted
-        :class:`~honed.doe.rsm.ResponseSurfaceFit` or a parsed equation.  Responses without a
-        goal are only reported.
-    goals : mapping of str to DesirabilityGoal
-        The desirability of each optimized response.
-    steps : mapping of str to float or None, optional
-        Discrete step per factor: only ``low, low + step, ..., high`` are allowed (the paper's
-        search).  Factors without a step are continuous.
-    n_screen : int
-        Sobol screening points (rounded up to a power of two).
-    n_starts : int
-        Distinct candidates refined locally.
-    n_alternatives : int
-        Distinct alternative optima returned besides the best.
-    max_enumeration : int
-        Largest lattice enumerated exactly when every factor has a step.
-    rng : numpy.random.Generator, int or None
-        Seed of the Sobol scrambling.
+        Parameters
+        ----------
+        factors : mapping of str to (float, float)
+            Factor name -> (low, high) [factor units]: the search box.
+        responses : mapping of str to callable
+            Response name -> function of an ``(n, k)`` array of natural factor values (columns in
+            the order of ``factors``) returning ``n`` values, e.g. a fitted
+            :class:`~honed.doe.rsm.ResponseSurfaceFit` or a parsed equation.  Responses without a
+            goal are only reported.
+        goals : mapping of str to DesirabilityGoal
+            The desirability of each optimized response.
+        steps : mapping of str to float or None, optional
+            Discrete step per factor: only ``low, low + step, ..., high`` are allowed (the paper's
+            search).  Factors without a step are continuous.
+        n_screen : int
+            Sobol screening points (rounded up to a power of two).
+        n_starts : int
+            Distinct candidates refined locally by SLSQP.
+        n_candidates : int
+            Distinct screening points projected onto the feasible region and improved there in
+            one batch before the best ``n_starts`` are refined.
+        n_alternatives : int
+            Distinct alternative optima returned besides the best.
+        max_enumeration : int
+            Largest lattice enumerated exactly when every factor has a step.
+        rng : numpy.random.Generator, int or None
+            Seed of the Sobol scrambling.
 
-    Returns
-    -------
-    DesirabilityOptimum
+        Returns
+        -------
+        DesirabilityOptimum
 
-    Raises
-    ------
-    InputError
-        Bad bounds, steps, goals or responses.
-    DegenerateError
-        No setting in the box gives every goal d > 0 (the goals are impossible together).
+        Raises
+        ------
+        InputError
+            Bad bounds, steps, goals or responses.
+        DegenerateError
+            No setting in the box gives every goal d > 0 (the goals are impossible together).
 
-    Examples
-    --------
-    >>> from honed.doe.desirability import DesirabilityGoal
-    >>> best = optimize_desirability(
-    ...     {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0] * (1 - x[:, 0])},
-    ...     {"y": DesirabilityGoal(goal="maximize", low=0.0, high=0.25)})
-    >>> round(best.factors["a"], 4), round(best.overall, 6)
-    (0.5, 1.0)
+        Examples
+        --------
+        >>> from honed.doe.desirability import DesirabilityGoal
+        >>> best = optimize_desirability(
+        ...     {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0] * (1 - x[:, 0])},
+        ...     {"y": DesirabilityGoal(goal="maximize", low=0.0, high=0.25)})
+        >>> round(best.factors["a"], 4), round(best.overall, 6)
+        (0.5, 1.0)
     """
     names, low, high, step = _check_inputs(factors, responses, goals, steps)
-    for label, value, minimum in (("n_screen", n_screen, 16), ("n_starts", n_starts, 1)):
+    for label, value, minimum in (
+        ("n_screen", n_screen, 16),
+        ("n_starts", n_starts, 1),
+        ("n_candidates", n_candidates, 1),
+    ):
         if not isinstance(value, int) or value < minimum:
             raise InputError(f"{label} must be an integer >= {minimum}; got {value!r}")
     generator = as_rng(rng)
@@ -465,11 +672,23 @@ def optimize_desirability(
     else:
         surrogate = np.where(D > 0, np.log(np.where(D > 0, D, 1.0)), problem.surrogate(y))
         order = np.argsort(-surrogate, kind="stable")
-        starts = _distinct(order, screen, n_starts, 0.1)
         free = ~discrete
+        # 2. Many distinct candidates projected onto the feasible region and improved there
+        # all at once, so that small basins (narrow bumps, thin bands) get a candidate.
+        picked = _distinct(order, screen, max(n_candidates // 2, 1), 0.02)
+        pool = order[: max(len(order) // 4, n_candidates)]
+        picked += _spread(screen, pool, picked, n_candidates - len(picked))
+        candidates = screen[picked]
+        if free.any():
+            candidates = _project(problem, candidates, free)
+            candidates, _ = _pattern_search(problem, candidates, free, generator)
+        values = _score(problem, candidates)
+        rank = np.argsort(-np.where(np.isfinite(values), values, -np.inf), kind="stable")
+        starts = _distinct(rank, candidates, n_starts, 0.05)
+        # 3. Local refinement of the best distinct candidates.
         results = []
         for i in starts:
-            z = screen[i].copy()
+            z = candidates[i].copy()
             if free.any():
                 z = _refine(problem, z, free)
             if discrete.any():
@@ -639,14 +858,14 @@ def profile_desirability(
 ) -> DesirabilityProfile:
     """Sweep each factor across its bounds through ``point`` (the others held).
 
-    Examples
-    --------
-    >>> from honed.doe.desirability import DesirabilityGoal
-    >>> p = profile_desirability({"a": 0.5}, {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0]},
-    ...                          {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)},
-    ...                          count=3)
-    >>> p.overall["a"]
-    array([0. , 0.5, 1. ])
+        Examples
+        --------
+        >>> from honed.doe.desirability import DesirabilityGoal
+        >>> p = profile_desirability({"a": 0.5}, {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0]},
+        ...                          {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)},
+        ...                          count=3)
+        >>> p.overall["a"]
+        array([0. , 0.5, 1. ])
     """
     names, low, high, _ = _check_inputs(factors, responses, goals, None)
     problem = _Problem(names, low, high, responses, dict(goals))
@@ -683,15 +902,15 @@ def slice_desirability(
 ) -> DesirabilitySlice:
     """Responses and D over a grid of two factors through ``point`` (for contour overlays).
 
-    Examples
-    --------
-    >>> from honed.doe.desirability import DesirabilityGoal
-    >>> s = slice_desirability({"a": 0.5, "b": 0.5}, {"a": (0, 1), "b": (0, 1)},
-    ...                        {"y": lambda x: x[:, 0] + x[:, 1]},
-    ...                        {"y": DesirabilityGoal(goal="maximize", low=1.0, high=2.0)},
-    ...                        ("a", "b"), count=3)
-    >>> s.feasible.astype(int).tolist()
-    [[0, 0, 0], [0, 0, 1], [0, 1, 1]]
+        Examples
+        --------
+        >>> from honed.doe.desirability import DesirabilityGoal
+        >>> s = slice_desirability({"a": 0.5, "b": 0.5}, {"a": (0, 1), "b": (0, 1)},
+        ...                        {"y": lambda x: x[:, 0] + x[:, 1]},
+        ...                        {"y": DesirabilityGoal(goal="maximize", low=1.0, high=2.0)},
+        ...                        ("a", "b"), count=3)
+        >>> s.feasible.astype(int).tolist()
+        [[0, 0, 0], [0, 0, 1], [0, 1, 1]]
     """
     names, low, high, _ = _check_inputs(factors, responses, goals, None)
     for name in pair:
