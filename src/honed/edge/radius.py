@@ -370,10 +370,11 @@ def _weighted_lines(
 def _start(
     x: FloatArray, z: FloatArray, valid: NDArray[np.bool_]
 ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray]:
-    """Start parameters (m, 5) from face lines + Kasa circle, an alternative start, and a flag.
+    """Start parameters (m, 5) from face lines + Kasa circle, two alternatives, and a flag.
 
-    Returns ``(p_kasa, p_delta, edge_ok, face_rms)``; ``edge_ok`` is False where the outer parts
-    do not form a wedge (parallel or diverging lines: no visible edge).
+    Returns ``(p_kasa, p_delta, p_big, edge_ok, face_rms)``: radius from the Kasa circle (or
+    the apex distance), from the apex distance, and 4× larger; ``edge_ok`` is False where the
+    outer parts do not form a wedge (parallel or diverging lines: no visible edge).
     """
     m = len(x)
     rank = np.cumsum(valid, axis=1)
@@ -411,7 +412,10 @@ def _start(
     s = np.sin(0.5 * beta)
     # Δr start: distance from the apex to the nearest non-face point.
     dist = np.hypot(x - apex[:, 0:1], z - apex[:, 1:2])
-    dmin = np.min(np.where(valid, dist, np.inf), axis=1)
+    # The 5th smallest distance: a spike near the apex does not shrink it.
+    k = min(4, dist.shape[1] - 1)
+    dmin = np.partition(np.where(valid, dist, np.inf), k, axis=1)[:, k]
+    dmin = np.where(np.isfinite(dmin), dmin, np.min(np.where(valid, dist, np.inf), axis=1))
     r_delta = np.maximum(dmin * s / np.maximum(1.0 - s, 1e-6), 1e-6)
     # Kasa circle through the points that leave both face lines.
     dev_l = np.abs(-(x - pl[:, 0:1]) * dl[:, 1:2] + (z - pl[:, 1:2]) * dl[:, 0:1])
@@ -443,7 +447,8 @@ def _start(
         )
 
     face_rms = np.maximum(rms_l, rms_r)
-    return from_radius(r_k), from_radius(r_delta), edge_ok, face_rms
+    r_big = 4.0 * np.maximum(r_k, r_delta)
+    return from_radius(r_k), from_radius(r_delta), from_radius(r_big), edge_ok, face_rms
 
 
 # --------------------------------------------------------------------------------------------
@@ -618,7 +623,7 @@ def _fit_global_batch(
     z = np.where(valid, z, 0.0)
     d = max(1, x.shape[1] // 250)
     xc, zc, vc = x[:, ::d], z[:, ::d], valid[:, ::d]
-    p_kasa, p_delta, edge_ok, face_rms = _start(xc, zc, vc)
+    p_kasa, p_delta, p_big, edge_ok, face_rms = _start(xc, zc, vc)
     if residual == "vertical":
         # Keep the start inside the region where z(x) exists (both faces visible).
         half_arc = 0.5 * (np.pi - p_kasa[:, 4])
@@ -632,7 +637,7 @@ def _fit_global_batch(
     rows = np.flatnonzero(edge_ok)
     e_best: FloatArray | None = None
     jac_best: FloatArray | None = None
-    for start in (p_kasa, p_delta):
+    for start in (p_kasa, p_delta, p_big):
         if rows.size == 0:
             break
         p = start[rows].copy()
@@ -661,8 +666,15 @@ def _fit_global_batch(
             jac_best = np.zeros((m, 5, x.shape[1]))
         e_best[tr] = e[take]
         jac_best[tr] = jac[take]
-        # The second start runs only where the first did not converge.
-        rows = rows[~conv[rows]]
+        # The second start runs where the first did not converge or looks like a false
+        # minimum: the radius collapsed (a sharp wedge fitted to the faces with the hone
+        # rejected) or many points were rejected.
+        u = e / s[:, None]
+        rejected = (vr & (np.abs(u) >= _TUKEY_C)).sum(axis=1) / np.maximum(vr.sum(axis=1), 1)
+        collapsed = p[:, 2] < 0.3 * start[rows, 2]
+        suspicious = np.zeros(m, dtype=bool)
+        suspicious[rows] = (rejected > 0.08) | collapsed
+        rows = rows[~conv[rows] | suspicious[rows]]
     if e_best is None or not edge_ok.all():
         e_best = jac_best = None  # rows without an edge: evaluate at their start values
     cov, res, w = _covariance(p_best, x, z, valid, residual, scale, e_best, jac_best)
@@ -1285,7 +1297,7 @@ def segment_hone(profile: Profile, *, threshold: float = 4.0, run: int = 3) -> H
     x = profile.x[valid][None, :]
     z = profile.z[valid][None, :]
     ok = np.ones_like(x, dtype=bool)
-    p_k, _, edge_ok, face_rms = _start(x, z, ok)
+    p_k, _, _, edge_ok, face_rms = _start(x, z, ok)
     if not edge_ok[0]:
         raise _no_edge(profile)
     rank = np.cumsum(ok, axis=1)
