@@ -63,8 +63,9 @@ DESIGN_KINDS = ("factorial", "central-composite", "box-behnken")
 
 
 @contextmanager
-def _relay_warnings() -> Iterator[list[str]]:
-    """Collect HonedWarnings and print them on stderr as ``warning: ...``."""
+def _relay_warnings(*, echo: bool = True) -> Iterator[list[str]]:
+    """Collect HonedWarnings; print them on stderr as ``warning: ...`` when ``echo`` (the text
+    summaries already list them)."""
     messages: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", HonedWarning)
@@ -72,7 +73,8 @@ def _relay_warnings() -> Iterator[list[str]]:
     for w in caught:
         if issubclass(w.category, HonedWarning):
             messages.append(str(w.message))
-            typer.echo(f"warning: {w.message}", err=True)
+            if echo:
+                typer.echo(f"warning: {w.message}", err=True)
 
 
 def parse_factors(specs: Sequence[str]) -> dict[str, tuple[float, float]]:
@@ -258,7 +260,7 @@ def fit_cmd(
         model if model in MODELS else [t.strip() for t in model.split(",") if t.strip()]
     )
     frame = read_doe_data(data, list(factors), [response])
-    with _relay_warnings():
+    with _relay_warnings(echo=json_output):
         fit = fit_response_surface(frame, factors, response, model=terms)
         if reduce is not None:
             fit = reduce_response_surface(
@@ -359,7 +361,7 @@ def optimize_cmd(
 ) -> None:
     """Maximize the composite desirability of the responses in SPEC.toml."""
     spec = load_optimization_spec(spec_path)
-    with _relay_warnings():
+    with _relay_warnings(echo=json_output):
         opt = run_spec(spec)
     result, text = _optimum_json(opt), opt.summary()
     if robustness < 0 or robustness == 1:
