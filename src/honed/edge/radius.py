@@ -369,7 +369,7 @@ def _weighted_lines(
 
 def _start(
     x: FloatArray, z: FloatArray, valid: NDArray[np.bool_]
-) -> tuple[FloatArray, FloatArray, NDArray[np.bool_], FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], FloatArray]:
     """Start parameters (m, 5) from face lines + Kasa circle, two alternatives, and a flag.
 
     Returns ``(p_kasa, p_delta, p_big, edge_ok, face_rms)``: radius from the Kasa circle (or
