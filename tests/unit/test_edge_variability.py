@@ -322,3 +322,21 @@ def test_reml_is_blockwise_and_scales_to_many_inserts():
             res.component(s, method="anova").variance_um2,
             rtol=EDGE_REML_RTOL,
         )
+
+
+def test_mls_interval_reduces_to_the_chi2_interval_and_keeps_coverage_for_small_components():
+    from honed.edge.variability import _chi2_interval, _mls_interval
+
+    lo, hi = _mls_interval([1.0, -1.0], [10.0, 1e-12], [7.0, 1e12], 0.95)
+    ref = _chi2_interval(10.0, 7.0, 0.95)
+    np.testing.assert_allclose([lo, hi], ref, rtol=1e-6)
+    rng = np.random.default_rng(13)
+    hits = 0
+    trials = 200
+    for _ in range(trials):
+        y, ins, edg = _nested(rng, s_a=1.0, s_b=2.5, s_e=2.0)
+        c = analyze_nested_variance(y, insert=ins, edge=edg).component("insert", method="anova")
+        assert c.interval == "MLS" and c.lower_um2 is not None
+        hits += c.lower_um2 <= 1.0 <= c.upper_um2
+    # The Satterthwaite χ² interval covers ~70 % here (none when the estimate is 0).
+    assert 0.88 <= hits / trials <= 0.99

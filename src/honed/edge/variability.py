@@ -40,6 +40,11 @@ doi:10.1002/9780470316856
 Satterthwaite, F. E., 1946, "An approximate distribution of estimates of variance components",
 Biometrics Bulletin 2, pp. 110-114. doi:10.2307/3002019
 
+Graybill, F. A., Wang, C.-M., 1980, "Confidence intervals on nonnegative linear combinations of
+variances", J. Am. Stat. Assoc. 75, pp. 869-873. doi:10.1080/01621459.1980.10477565
+
+Burdick, R. K., Graybill, F. A., 1992, *Confidence Intervals on Variance Components*, Dekker.
+
 AIAG, 2010, *Measurement Systems Analysis*, 4th ed. (gauge R&R %contribution).
 """
 
@@ -101,9 +106,12 @@ class AnovaRow(Result):
 class VarianceComponent(Result):
     """A variance component [µm²] with its confidence interval.
 
-    ``df`` is the Satterthwaite degrees of freedom behind the χ² interval; ``percent`` the
-    share of the total variance (%contribution); ``lower``/``upper`` are None when the
-    estimate is zero (on the boundary) and no interval can be formed.
+    ``df`` is the (Satterthwaite) degrees of freedom of the estimate; ``percent`` the share of
+    the total variance (%contribution); ``interval`` names the interval method: ``"chi2"``
+    (exact, one mean square), ``"MLS"`` (Graybill-Wang modified large-sample interval of a
+    difference of mean squares; its lower limit may be 0), ``"Satterthwaite chi2"`` (REML
+    estimates).  ``lower``/``upper`` are None where no interval can be formed (a REML estimate
+    on the boundary: use the ANOVA/MLS interval).
     """
 
     source: str
@@ -113,6 +121,7 @@ class VarianceComponent(Result):
     upper_um2: float | None
     df: float | None
     percent: float
+    interval: str = ""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -473,6 +482,55 @@ def _chi2_interval(
     return float(lower), None if upper is None else float(upper)
 
 
+def _mls_interval(
+    coefs: Sequence[float], ms: Sequence[float], dfs: Sequence[float], confidence: float
+) -> tuple[float | None, float | None]:
+    """Modified large-sample interval of θ = a1 - a2, a1 = c_0 MS_0, a2 = -Σ_k≥1 c_k MS_k.
+
+    Graybill & Wang (1980), in the form of Burdick & Graybill (1992, Sec. 3.3) with
+    F_{δ: m, n} the upper-δ quantile::
+
+        G1 = 1 - 1/F_{α/2: n1, ∞}      H1 = 1/F_{1-α/2: n1, ∞} - 1
+        G2 = 1 - 1/F_{α/2: n2, ∞}      H2 = 1/F_{1-α/2: n2, ∞} - 1
+        G12 = [(F_{α/2: n1, n2} - 1)² - G1² F²_{α/2: n1, n2} - H2²] / F_{α/2: n1, n2}
+        H12 = [(1 - F_{1-α/2: n1, n2})² - H1² F²_{1-α/2: n1, n2} - G2²] / F_{1-α/2: n1, n2}
+        L = θ̂ - sqrt(G1² a1² + H2² a2² + G12 a1 a2),  U = θ̂ + sqrt(H1² a1² + G2² a2² + H12 a1 a2)
+
+    with n2 the Satterthwaite degrees of freedom of a2 when it combines several mean squares.
+    L is truncated at 0.  Unlike the Satterthwaite χ² interval it exists when θ̂ ≤ 0 and keeps
+    its coverage when the component is small.
+    """
+    a1 = coefs[0] * ms[0]
+    n1 = dfs[0]
+    sub_c = [-c for c in coefs[1:]]
+    a2 = sum(c * m for c, m in zip(sub_c, ms[1:], strict=True))
+    if not (a1 > 0 and a2 > 0 and n1 > 0):
+        return None, None
+    n2 = _satterthwaite(sub_c, ms[1:], dfs[1:])
+    if not np.isfinite(n2):
+        return None, None
+    alpha = 1.0 - confidence
+
+    def f_upper(delta: float, m: float, n: float) -> float:  # upper-δ quantile
+        if np.isinf(n):
+            return float(stats.chi2.isf(delta, m) / m)
+        return float(stats.f.isf(delta, m, n))
+
+    f1_hi, f1_lo = f_upper(alpha / 2, n1, np.inf), f_upper(1 - alpha / 2, n1, np.inf)
+    f2_hi, f2_lo = f_upper(alpha / 2, n2, np.inf), f_upper(1 - alpha / 2, n2, np.inf)
+    f12_hi, f12_lo = f_upper(alpha / 2, n1, n2), f_upper(1 - alpha / 2, n1, n2)
+    g1, h1 = 1.0 - 1.0 / f1_hi, 1.0 / f1_lo - 1.0
+    g2, h2 = 1.0 - 1.0 / f2_hi, 1.0 / f2_lo - 1.0
+    g12 = ((f12_hi - 1.0) ** 2 - g1**2 * f12_hi**2 - h2**2) / f12_hi
+    h12 = ((1.0 - f12_lo) ** 2 - h1**2 * f12_lo**2 - g2**2) / f12_lo
+    theta = a1 - a2
+    v_l = g1**2 * a1**2 + h2**2 * a2**2 + g12 * a1 * a2
+    v_u = h1**2 * a1**2 + g2**2 * a2**2 + h12 * a1 * a2
+    lower = max(theta - float(np.sqrt(max(v_l, 0.0))), 0.0)
+    upper = theta + float(np.sqrt(max(v_u, 0.0)))
+    return lower, (upper if upper > 0 else 0.0)
+
+
 # --------------------------------------------------------------------------------------------
 # nested ANOVA and variance components
 
@@ -808,7 +866,12 @@ def analyze_nested_variance(
     for name, (cs, ms, dfs) in combos.items():
         est = max(moment[name], 0.0)
         dfe = _satterthwaite(cs, ms, dfs)
-        lo, hi = _chi2_interval(est, dfe, confidence)
+        if len(cs) == 1:
+            lo, hi = _chi2_interval(est, dfe, confidence)
+            how = "chi2"
+        else:
+            lo, hi = _mls_interval(cs, ms, dfs, confidence)
+            how = "MLS"
         comps_anova.append(
             VarianceComponent(
                 source=name,
@@ -818,6 +881,7 @@ def analyze_nested_variance(
                 upper_um2=hi,
                 df=dfe if np.isfinite(dfe) else None,
                 percent=100.0 * est / total_var if total_var > 0 else 0.0,
+                interval=how,
             )
         )
 
@@ -845,6 +909,7 @@ def analyze_nested_variance(
                 upper_um2=hi,
                 df=dfr,
                 percent=100.0 * est / total_reml if total_reml > 0 else 0.0,
+                interval="Satterthwaite chi2",
             )
         )
 
