@@ -56,16 +56,27 @@ def nested_blocks(results: Mapping[str, NestedAnova], *, title: str = "") -> lis
                         c.stddev_um,
                         c.lower_um2,
                         c.upper_um2,
+                        c.interval,
                         c.df,
                         c.percent,
                     ]
                 )
         blocks.append(
             Table(
-                ["method", "component", "variance [µm²]", "σ [µm]", "lower", "upper", "df", "%"],
+                [
+                    "method",
+                    "component",
+                    "variance [µm²]",
+                    "σ [µm]",
+                    "lower",
+                    "upper",
+                    "interval",
+                    "df",
+                    "%",
+                ],
                 comp_rows,
-                caption=f"{label}variance components, {100 * res.confidence:g} % Satterthwaite "
-                "χ² intervals",
+                caption=f"{label}variance components with {100 * res.confidence:g} % intervals "
+                "(MLS: Graybill-Wang for differences of mean squares; — on the boundary)",
                 digits=4,
             )
         )
