@@ -173,6 +173,9 @@ def test_bad_input_gives_one_line_errors(
 
 
 def test_warnings_go_to_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a = _along_file(tmp_path / "a.csv")
+    assert main(["edge", "variability", str(a), "--analysis", "nested"]) == 0
+    assert "warning: some edges were measured at several positions" in capsys.readouterr().err
     f = _forces_file(tmp_path / "f.csv")
     assert main(["edge", "forces", str(f), "--predict-radius", "150"]) == 0
     assert "warning: predicting at 150 µm extrapolates" in capsys.readouterr().err

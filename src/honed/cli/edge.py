@@ -12,6 +12,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
+from honed._validation import warn
 from honed.cli import edge_radius
 from honed.cli._common import JsonOption, ReportOption, emit
 from honed.edge.forces import analyze_forces
@@ -94,6 +95,13 @@ def _analyze_radii(
     if kind == "along-edge":
         return kind, fit_along_edge(
             table.position, table.radius_um, insert=table.insert, edge=table.edge
+        )
+    keys = np.char.add(np.char.add(table.insert, "\x1f"), table.edge)
+    spread = any(np.unique(table.position[keys == k]).shape[0] > 1 for k in np.unique(keys))
+    if spread:
+        warn(
+            "some edges were measured at several positions; the nested analysis treats them as "
+            "replicates of the edge (use --analysis along-edge for the trend along the edge)"
         )
     return kind, analyze_nested_variance(
         table.radius_um,
