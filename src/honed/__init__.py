@@ -5,6 +5,13 @@ laser-probe calibration on a CMM (Smith & Zheng), machining-parameter optimizati
 (Subhas et al.) and edge-radius variability (Schimmel et al.).
 """
 
+from honed.doe import (
+    DesirabilityGoal,
+    ResponseSurfaceFit,
+    design_fractional_factorial,
+    fit_response_surface,
+    optimize_desirability,
+)
 from honed.errors import DegenerateError, HonedError, HonedWarning, InputError
 from honed.geometry import (
     CircleFit,
@@ -22,15 +29,20 @@ __version__ = "0.1.0"
 __all__ = [
     "CircleFit",
     "DegenerateError",
+    "DesirabilityGoal",
     "HonedError",
     "HonedWarning",
     "InputError",
     "LineFit",
     "PlaneFit",
+    "ResponseSurfaceFit",
     "SphereFit",
     "__version__",
+    "design_fractional_factorial",
     "fit_circle",
     "fit_line",
     "fit_plane",
+    "fit_response_surface",
     "fit_sphere",
+    "optimize_desirability",
 ]
