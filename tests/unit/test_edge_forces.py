@@ -40,6 +40,8 @@ def test_lines_and_bands_match_statsmodels_ols():
     frame = fit.get_prediction(pd.DataFrame({"h": grid})).summary_frame(alpha=0.05)
     np.testing.assert_allclose(mean, frame["mean"], rtol=1e-10)
     np.testing.assert_allclose(half, frame["mean_ci_upper"] - frame["mean"], rtol=1e-10)
+    _, obs = line.prediction_band(grid)
+    np.testing.assert_allclose(obs, frame["obs_ci_upper"] - frame["mean"], rtol=1e-10)
     assert line.r_squared == pytest.approx(fit.rsquared, rel=1e-12)
 
 
@@ -103,6 +105,11 @@ def test_band_separation_definition():
     )
     np.testing.assert_allclose(sep.ratio_max, np.max(gap / (w1 + w2)), rtol=EDGE_EXACT_RTOL)
     assert sep.separation_min > 1.0  # bands apart
+    (_, p1), (_, p2) = lo.prediction_band(grid), hi.prediction_band(grid)
+    np.testing.assert_allclose(
+        sep.prediction_ratio_min, np.min(((m2 - m1) - (p1 + p2)) / (p1 + p2)), rtol=EDGE_EXACT_RTOL
+    )
+    assert np.all(p1 > w1)
 
 
 def test_zone_selection_reproduces_the_qualitative_fig4_claims():

@@ -105,6 +105,16 @@ class ForceLine(Result):
         half = tq * self.residual_sd * np.sqrt(1.0 / self.n + (hh - self.h_mean) ** 2 / self.sxx)
         return mean, half
 
+    def prediction_band(self, h: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Fitted mean [N/mm] and the half-width of the band for one new test [N/mm] at ``h``."""
+        hh = np.asarray(h, dtype=float)
+        mean = self.intercept + self.slope * hh
+        tq = stats.t.ppf(0.5 + self.confidence / 2.0, self.df)
+        half = (
+            tq * self.residual_sd * np.sqrt(1.0 + 1.0 / self.n + (hh - self.h_mean) ** 2 / self.sxx)
+        )
+        return mean, half
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BandSeparation(Result):
@@ -113,7 +123,9 @@ class BandSeparation(Result):
     ``gap`` = lower band edge of the larger radius - upper band edge of the smaller [N/mm];
     ``ratio`` = gap / mean full band width (the paper's "band-to-band separation of 2.5 to 3
     times the confidence bands", our reading); ``separation`` = difference of the means /
-    sum of half-widths (> 1 means the bands do not overlap).  Min and max over the h grid.
+    sum of half-widths (> 1 means the bands do not overlap); ``prediction_ratio`` the same
+    gap / width ratio for the bands of single tests (prediction bands), the other reading of
+    "confidence bands on the force measurements".  Min and max over the h grid.
     """
 
     material: str
@@ -128,6 +140,8 @@ class BandSeparation(Result):
     ratio_max: float
     separation_min: float
     separation_max: float
+    prediction_ratio_min: float
+    prediction_ratio_max: float
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -300,6 +314,9 @@ def _separation(low: ForceLine, high: ForceLine) -> BandSeparation | None:
     gap = diff - (w1 + w2)
     ratio = gap / (w1 + w2)  # gap / mean full width: mean of (2 w1, 2 w2) = w1 + w2
     sep = diff / (w1 + w2)
+    p1 = low.prediction_band(grid)[1]
+    p2 = high.prediction_band(grid)[1]
+    pratio = (diff - (p1 + p2)) / (p1 + p2)
     return BandSeparation(
         material=low.material,
         component=low.component,
@@ -313,6 +330,8 @@ def _separation(low: ForceLine, high: ForceLine) -> BandSeparation | None:
         ratio_max=float(ratio.max()),
         separation_min=float(sep.min()),
         separation_max=float(sep.max()),
+        prediction_ratio_min=float(pratio.min()),
+        prediction_ratio_max=float(pratio.max()),
     )
 
 

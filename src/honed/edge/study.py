@@ -758,7 +758,11 @@ def _compare(
     add(
         "zinc: band-to-band separation",
         "2.5 to 3 times the confidence bands",
-        "; ".join(f"{s.component} {s.ratio_min:.1f}-{s.ratio_max:.1f}" for s in zinc),
+        "; ".join(
+            f"{s.component} {s.ratio_min:.1f}-{s.ratio_max:.1f} (bands of single tests "
+            f"{s.prediction_ratio_min:.1f}-{s.prediction_ratio_max:.1f})"
+            for s in zinc
+        ),
         None,
         "gap between the 95 % bands / mean full band width, over the common h range; depends "
         "on the force noise and number of tests, which the paper does not give",

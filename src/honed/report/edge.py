@@ -251,6 +251,8 @@ def force_blocks(res: ForceAnalysis) -> list[Block]:
                 "gap max",
                 "gap/width min",
                 "gap/width max",
+                "single tests min",
+                "single tests max",
             ],
             [
                 [
@@ -262,11 +264,14 @@ def force_blocks(res: ForceAnalysis) -> list[Block]:
                     s.gap_max,
                     s.ratio_min,
                     s.ratio_max,
+                    s.prediction_ratio_min,
+                    s.prediction_ratio_max,
                 ]
                 for s in res.separations
             ],
             caption="Band separation: gap between the confidence bands [N/mm] and gap / mean "
-            "full band width, over the common range of h",
+            "full band width, over the common range of h; 'single tests': the same ratio for "
+            "the prediction bands of one new test",
             digits=3,
         ),
         Table(
