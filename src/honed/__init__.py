@@ -12,6 +12,8 @@ from honed.doe import (
     fit_response_surface,
     optimize_desirability,
 )
+from honed.edge.forces import analyze_forces
+from honed.edge.variability import analyze_nested_variance, fit_along_edge, fit_corner_model
 from honed.errors import DegenerateError, HonedError, HonedWarning, InputError
 from honed.geometry import (
     CircleFit,
@@ -38,8 +40,12 @@ __all__ = [
     "ResponseSurfaceFit",
     "SphereFit",
     "__version__",
+    "analyze_forces",
+    "analyze_nested_variance",
     "design_fractional_factorial",
+    "fit_along_edge",
     "fit_circle",
+    "fit_corner_model",
     "fit_line",
     "fit_plane",
     "fit_response_surface",
