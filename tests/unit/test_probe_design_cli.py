@@ -45,6 +45,21 @@ def test_design_text_json_and_report(capsys, tmp_path):
     assert "α_min from θ_max" in html and "<svg" in html
 
 
+def test_design_for_an_artifact_file(sim, capsys, tmp_path):
+    report = tmp_path / "custom.html"
+    code, out, _ = _run(
+        capsys,
+        ["probe", "design", "--theta-max", "35", "--artifact", str(sim / "artifact.csv"),
+         "--points-per-facet", "6", "--report", str(report), "--quiet"],
+    )  # fmt: skip
+    assert code == 0 and "artifact: custom" in out and "not defined for a custom" in out
+    assert "nan" not in report.read_text().lower().split("<svg")[0]
+    code, _, err = _run(
+        capsys, ["probe", "design", "--theta-max", "5", "--artifact", str(sim / "artifact.csv")]
+    )
+    assert code == 1 and "use an artifact whose normals are closer together" in err
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

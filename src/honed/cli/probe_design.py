@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import numpy as np
 import typer
 
 from honed.cli._common import (
@@ -128,6 +129,14 @@ def design(
     geometry: Annotated[
         str, typer.Option("--geometry", help="corner (block corner) or pyramid.")
     ] = "corner",
+    artifact_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--artifact",
+            metavar="ART.csv",
+            help="Design for this artifact's facet normals instead of --geometry/--alpha.",
+        ),
+    ] = None,
     points_per_facet: Annotated[
         int, typer.Option("--points-per-facet", metavar="K", help="Readings per facet.")
     ] = 16,
@@ -169,11 +178,15 @@ def design(
         "sigma_normal": sigma_normal,
         "sigma_position": sigma_position,
     }
+    normals = None
+    if artifact_file is not None:
+        normals = _quiet(lambda: read_artifact(artifact_file)).normal
     opt = _quiet(
         lambda: optimize_design(
             theta_max_deg=theta_max,
             alpha_deg=alpha,
             geometry=geometry,
+            normals=normals,
             gamma_min=gamma_min,
             gamma_max=gamma_max,
             points_per_facet=points_per_facet,
@@ -187,7 +200,7 @@ def design(
     def sections() -> list[Section]:
         rep = _report()
         sweeps = run_sweeps(
-            alpha_deg=opt.alpha_deg,
+            alpha_deg=opt.alpha_deg if np.isfinite(opt.alpha_deg) else 60.0,
             geometry=geometry,
             points_per_facet=points_per_facet,
             gamma_range=gamma_max - gamma_min,

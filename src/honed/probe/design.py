@@ -779,10 +779,15 @@ class OptimizedDesign(Result):
         """Plain-text comparison of the baseline and the optimized design."""
         b, d = self.baseline, self.design
         lines = [
-            f"artifact: {self.geometry}, alpha = {self.alpha_deg:.2f} deg; theta_max = "
-            f"{self.theta_max_deg:.2f} deg",
-            f"alpha_min: numerical {self.alpha_min_deg:.2f} deg, paper formula "
-            f"{self.alpha_min_formula_deg:.2f} deg",
+            f"artifact: {self.geometry}"
+            + (f", alpha = {self.alpha_deg:.2f} deg" if np.isfinite(self.alpha_deg) else "")
+            + f"; theta_max = {self.theta_max_deg:.2f} deg",
+            (
+                f"alpha_min: numerical {self.alpha_min_deg:.2f} deg, paper formula "
+                f"{self.alpha_min_formula_deg:.2f} deg"
+                if np.isfinite(self.alpha_min_deg)
+                else "alpha_min: not defined for a custom artifact"
+            ),
             f"criterion: {self.criterion}",
             f"{'':24} {'baseline':>12} {'optimized':>12}",
         ]
@@ -890,22 +895,27 @@ def optimize_design(
     theta_max = float(theta_max_deg)
     check_choice(criterion, CRITERIA, name="criterion")
     check_choice(geometry, GEOMETRIES, name="geometry")
-    amin = find_alpha_min(theta_max, geometry=geometry)
     if normals is not None:
         n = as_array(normals, name="normals")
         if n.ndim != 2 or n.shape[1] != 3 or n.shape[0] < 3:
             raise InputError(f"normals must be an (m, 3) array with m ≥ 3; got {n.shape}")
         n = n / np.linalg.norm(n, axis=1, keepdims=True)
-        alpha = float("nan")
+        alpha = amin = float("nan")
     else:
+        amin = find_alpha_min(theta_max, geometry=geometry)
         alpha = float(alpha_deg) if alpha_deg is not None else min(89.0, np.ceil(amin * 2) / 2)
         n = artifact_normals(alpha, geometry=geometry)
     a0, worst = minimax_approach(n)
     if worst > theta_max + 1e-9:
+        fix = (
+            f"use a facet angle α ≥ α_min = {amin:.2f}°"
+            if normals is None
+            else "use an artifact whose normals are closer together"
+        )
         raise DegenerateError(
             f"no orientation of this artifact keeps every approach angle within θ_max = "
-            f"{theta_max:g}°: the best possible largest angle is {worst:.2f}°; use a facet angle "
-            f"α ≥ α_min = {amin:.2f}° or a probe with a larger θ_max"
+            f"{theta_max:g}°: the best possible largest angle is {worst:.2f}°; {fix} or a probe "
+            "with a larger θ_max"
         )
     m = n.shape[0]
     sig = {

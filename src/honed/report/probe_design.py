@@ -127,13 +127,18 @@ def design_sections(
     ax.set_yticks(range(1, b.gamma.shape[0] + 1))
     ax.set_ylabel("facet")
     ax.set_xlabel("planned reading γ [mm] (circles: baseline, squares: optimized)")
+    where = f"Artifact: {opt.geometry}"
+    if np.isfinite(opt.alpha_deg):
+        where += (
+            f", α = {opt.alpha_deg:.2f}° (α_min = {opt.alpha_min_deg:.2f}° numerically for this "
+            f"geometry; Sec. 8's formula gives {opt.alpha_min_formula_deg:.2f}°)"
+        )
     blocks: list[Block] = [
         Text(
-            f"Artifact: {opt.geometry}, α = {opt.alpha_deg:.2f}°, θ_max = {opt.theta_max_deg:.2f}°"
-            f" (α_min = {opt.alpha_min_deg:.2f}° numerically; Sec. 8's formula gives "
-            f"{opt.alpha_min_formula_deg:.2f}°). The baseline follows Sec. 8: artifact oriented "
-            "for equal approach angles, readings evenly spaced over the range. The optimized "
-            f"design minimizes the '{opt.criterion}' criterion subject to θ_j ≤ θ_max."
+            f"{where}; θ_max = {opt.theta_max_deg:.2f}°. The baseline follows Sec. 8: artifact "
+            "oriented for equal approach angles, readings evenly spaced over the range. The "
+            f"optimized design minimizes the '{opt.criterion}' criterion subject to "
+            "θ_j ≤ θ_max."
         ),
         Table(["", "baseline", "optimized"], rows, digits=4),
         KeyValues(
