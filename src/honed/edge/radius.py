@@ -72,6 +72,9 @@ MIN_POINTS = 12
 PLAUSIBLE_RADIUS_UM = (0.1, 2000.0)
 """Radii outside this range [µm] are taken as a unit mistake (mm read as µm or back)."""
 
+COARSE_POINTS = 150
+"""Points per profile in the coarse stages of the global fit (start, Huber, first Tukey)."""
+
 _HUBER_C = 1.345
 _TUKEY_C = 4.685
 _MAD = 1.482602218505602
@@ -617,11 +620,11 @@ def _fit_global_batch(
     """Fit the line–arc–line model to every row of (x, z) (invalid points masked).
 
     Coarse to fine: the start and the Huber and first Tukey stages run on every d-th point
-    (about 250 per profile), the last Tukey stage on all points from that near-final start.
+    (about COARSE_POINTS per profile), the last Tukey stage on all points from that near-final start.
     """
     x = np.where(valid, x, 0.0)
     z = np.where(valid, z, 0.0)
-    d = max(1, x.shape[1] // 250)
+    d = max(1, x.shape[1] // COARSE_POINTS)
     xc, zc, vc = x[:, ::d], z[:, ::d], valid[:, ::d]
     p_kasa, p_delta, p_big, edge_ok, face_rms = _start(xc, zc, vc)
     if residual == "vertical":
@@ -1099,7 +1102,7 @@ def measure_edge_radii(
     method: str = "global",
     residual: str = "vertical",
     rake_side: str = "left",
-    chunk_size: int = 128,
+    chunk_size: int = 64,
     rng: np.random.Generator | int | None = None,
 ) -> list[EdgeRadius]:
     """Measure the hone radius of many profiles; the global fit runs on them all at once.
