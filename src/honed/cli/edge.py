@@ -139,7 +139,10 @@ def _parse_nominal(text: str | None, sets: list[str]) -> dict[str, float]:
 @app.command("variability")
 def variability(
     radii: Annotated[
-        Path, typer.Argument(help="CSV insert,edge,position,radius_um[,corner][,set].")
+        Path,
+        typer.Argument(
+            metavar="RADII.csv", help="CSV insert,edge,position,radius_um[,corner][,set]."
+        ),
     ],
     analysis: Annotated[
         Analysis,
@@ -286,7 +289,7 @@ def reproduce(
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
-    """Simulate the Schimmel et al. study from profiles and compare with the paper's figures."""
+    """Reproduce the Schimmel (2000) edge study from simulated profiles: paper vs ours."""
     from honed.edge.study import analyze_schimmel_study, simulate_schimmel_study
 
     study = simulate_schimmel_study(rng=seed)
