@@ -113,10 +113,14 @@ def _profiles_of(path: Path, *, units: str, positions_um: Sequence[float]) -> li
 
 
 def _radius_record(name: str, result: Any) -> dict[str, Any]:
-    values = result.to_dict()
+    """The JSON object of one profile: only the DESIGN.md fields (``to_dict`` of the whole
+    result converts its covariance and residual arrays too, a quarter of a batch's time)."""
+    from honed._results import to_jsonable
+
     record: dict[str, Any] = {"file": name}
-    record.update({field: values.get(field) for field in EDGE_RADIUS_FIELDS})
-    record["units"] = values.get("units", {"length": "um", "angle": "deg", "k_factor": "1"})
+    record.update({field: to_jsonable(getattr(result, field)) for field in EDGE_RADIUS_FIELDS})
+    units = to_jsonable(result._extra_dict()).get("units")
+    record["units"] = units or {"length": "um", "angle": "deg", "k_factor": "1"}
     return record
 
 

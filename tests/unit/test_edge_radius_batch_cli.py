@@ -84,3 +84,16 @@ def test_ctrl_c_keeps_finished_results_and_a_rerun_resumes(tmp_path: Path) -> No
     assert f"{len(kept)} already in {out} (skipped)".encode() in rerun.stdout
     files = [json.loads(line)["file"] for line in out.read_text().splitlines()]
     assert len(files) == 320 and len(set(files)) == 320
+
+
+def test_batch_records_equal_the_plain_command(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    paths = write_profiles(tmp_path, [18.0, 33.0])
+    args = ["edge", "radius", *map(str, paths), "--json"]
+    assert main(args) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert main([*args, "--out", str(tmp_path / "r.jsonl")]) == 0
+    batch = json.loads(capsys.readouterr().out)
+    for p, b in zip(plain, batch, strict=True):
+        assert {k: p[k] for k in b} == b  # same values for every key the batch writes
