@@ -72,3 +72,20 @@ def test_backend_reports_unreadable_files(tmp_path: Path) -> None:
 def test_missing_instrument_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="does not exist"):
         read_profile_file(tmp_path / "none.opd")
+
+
+def test_backend_reads_areal_and_line_scans(tmp_path: Path) -> None:
+    """A real instrument-format round trip through SurfaceTopography (NetCDF container)."""
+    from SurfaceTopography import Topography, UniformLineScan
+
+    h = np.arange(48.0).reshape(8, 6) * 1e-7  # heights[ix, iy] in m
+    Topography(h, (4e-6, 3e-6), unit="m").to_netcdf(str(tmp_path / "a.nc"))
+    surf = read_profile_file(tmp_path / "a.nc")
+    assert isinstance(surf, Surface) and surf.shape == (6, 8)
+    np.testing.assert_allclose([surf.dx_um, surf.dy_um], [0.5, 0.5], rtol=1e-6)
+    np.testing.assert_allclose(surf.heights[1, 2], h[2, 1] * 1e6, rtol=1e-6)
+    UniformLineScan(np.arange(10.0) * 1e-6, 9e-6, unit="m").to_netcdf(str(tmp_path / "l.nc"))
+    line = read_profile_file(tmp_path / "l.nc")
+    assert isinstance(line, Profile)
+    np.testing.assert_allclose(line.x[:3], [0.0, 0.9, 1.8], rtol=1e-6)
+    np.testing.assert_allclose(line.z[:3], [0.0, 1.0, 2.0], rtol=1e-6)
