@@ -92,3 +92,19 @@ def test_force_lines_and_pooled_model_recover_an_exact_linear_truth(k, p, a0):
         )
     for m in res.pooled:
         np.testing.assert_allclose(m.coefficients["r"], p, rtol=1e-6, atol=1e-8)
+
+
+@given(
+    st.floats(0.1, 100.0),
+    st.floats(0.1, 100.0),
+    st.integers(1, 40),
+    st.integers(1, 80),
+    st.floats(0.5, 0.99),
+)
+def test_mls_interval_brackets_the_truncated_estimate(ms1, ms2, df1, df2, level):
+    from honed.edge.variability import _mls_interval
+
+    lo, hi = _mls_interval([1.0, -1.0], [ms1, ms2], [float(df1), float(df2)], level)
+    assert lo is not None and hi is not None
+    est = max(ms1 - ms2, 0.0)
+    assert 0.0 <= lo <= est + 1e-12 and hi >= est - 1e-12
