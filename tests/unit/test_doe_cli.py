@@ -226,3 +226,17 @@ def test_fit_errors(table3: Path, capsys) -> None:
         ["doe", "fit", str(table3), *FACTORS, "--response", "T", "--model", "v,q"], capsys
     )
     assert code == 1 and "'q', which is not a factor" in err
+
+
+def test_optimize_impossible_goal_exits_1(tmp_path: Path, capsys) -> None:
+    text = (
+        paper_spec_path("II")
+        .read_text()
+        .replace("low = 5.0\nhigh = 20.0", "low = 50.0\nhigh = 60.0")
+    )
+    spec = tmp_path / "bad.toml"
+    spec.write_text(text)
+    code, out, err = _run(["doe", "optimize", str(spec)], capsys)
+    assert code == 1
+    assert "goal of response 'T' cannot be met inside the factor bounds" in err
+    assert err.count("\n") == 1

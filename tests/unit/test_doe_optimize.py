@@ -230,7 +230,10 @@ def test_errors_and_impossible_goals() -> None:
     responses = {"y": lambda x: x[:, 0]}
     ok = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)}
     impossible = {"y": DesirabilityGoal(goal="maximize", low=2.0, high=3.0)}
-    with pytest.raises(DegenerateError, match="response 'y' reaches 1 at the closest setting"):
+    with pytest.raises(
+        DegenerateError,
+        match="goal of response .y. cannot be met inside the factor bounds: it ranges 0 to 1",
+    ):
         optimize_desirability({"a": (0, 1)}, responses, impossible)
     with pytest.raises(InputError, match="names no response"):
         optimize_desirability({"a": (0, 1)}, responses, {"z": ok["y"]})
@@ -256,3 +259,13 @@ def test_errors_and_impossible_goals() -> None:
         optimize_desirability(
             {"a": (0, 1)}, responses, {"y": DesirabilityGoal(goal="maximize", low=0.9999, high=1.5)}
         )
+
+
+def test_conflicting_goals_are_reported() -> None:
+    responses = {"y": lambda x: x[:, 0], "z": lambda x: 1 - x[:, 0]}
+    goals = {
+        "y": DesirabilityGoal(goal="maximize", low=0.7, high=1.0),
+        "z": DesirabilityGoal(goal="maximize", low=0.7, high=1.0),
+    }
+    with pytest.raises(DegenerateError, match="the goals conflict"):
+        optimize_desirability({"a": (0, 1)}, responses, goals)

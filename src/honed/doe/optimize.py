@@ -553,12 +553,12 @@ def evaluate_desirability(
 ) -> DesirabilityPoint:
     """Responses, individual d's and D at one factor setting (natural units).
 
-        Examples
-        --------
-        >>> from honed.doe.desirability import DesirabilityGoal
-        >>> goal = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=4.0)}
-        >>> evaluate_desirability({"a": 1.0}, {"y": lambda x: 2 * x[:, 0]}, goal, ["a"]).overall
-        0.5
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> goal = {"y": DesirabilityGoal(goal="maximize", low=0.0, high=4.0)}
+    >>> evaluate_desirability({"a": 1.0}, {"y": lambda x: 2 * x[:, 0]}, goal, ["a"]).overall
+    0.5
     """
     missing = [n for n in factor_names if n not in point]
     if missing:
@@ -589,53 +589,53 @@ def optimize_desirability(
 ) -> DesirabilityOptimum:
     """Find the global maximum of the composite desirability D over the factor box.
 
-        Parameters
-        ----------
-        factors : mapping of str to (float, float)
-            Factor name -> (low, high) [factor units]: the search box.
-        responses : mapping of str to callable
-            Response name -> function of an ``(n, k)`` array of natural factor values (columns in
-            the order of ``factors``) returning ``n`` values, e.g. a fitted
-            :class:`~honed.doe.rsm.ResponseSurfaceFit` or a parsed equation.  Responses without a
-            goal are only reported.
-        goals : mapping of str to DesirabilityGoal
-            The desirability of each optimized response.
-        steps : mapping of str to float or None, optional
-            Discrete step per factor: only ``low, low + step, ..., high`` are allowed (the paper's
-            search).  Factors without a step are continuous.
-        n_screen : int
-            Sobol screening points (rounded up to a power of two).
-        n_starts : int
-            Distinct candidates refined locally by SLSQP.
-        n_candidates : int
-            Distinct screening points projected onto the feasible region and improved there in
-            one batch before the best ``n_starts`` are refined.
-        n_alternatives : int
-            Distinct alternative optima returned besides the best.
-        max_enumeration : int
-            Largest lattice enumerated exactly when every factor has a step.
-        rng : numpy.random.Generator, int or None
-            Seed of the Sobol scrambling.
+    Parameters
+    ----------
+    factors : mapping of str to (float, float)
+        Factor name -> (low, high) [factor units]: the search box.
+    responses : mapping of str to callable
+        Response name -> function of an ``(n, k)`` array of natural factor values (columns in
+        the order of ``factors``) returning ``n`` values, e.g. a fitted
+        :class:`~honed.doe.rsm.ResponseSurfaceFit` or a parsed equation.  Responses without a
+        goal are only reported.
+    goals : mapping of str to DesirabilityGoal
+        The desirability of each optimized response.
+    steps : mapping of str to float or None, optional
+        Discrete step per factor: only ``low, low + step, ..., high`` are allowed (the paper's
+        search).  Factors without a step are continuous.
+    n_screen : int
+        Sobol screening points (rounded up to a power of two).
+    n_starts : int
+        Distinct candidates refined locally by SLSQP.
+    n_candidates : int
+        Distinct screening points projected onto the feasible region and improved there in
+        one batch before the best ``n_starts`` are refined.
+    n_alternatives : int
+        Distinct alternative optima returned besides the best.
+    max_enumeration : int
+        Largest lattice enumerated exactly when every factor has a step.
+    rng : numpy.random.Generator, int or None
+        Seed of the Sobol scrambling.
 
-        Returns
-        -------
-        DesirabilityOptimum
+    Returns
+    -------
+    DesirabilityOptimum
 
-        Raises
-        ------
-        InputError
-            Bad bounds, steps, goals or responses.
-        DegenerateError
-            No setting in the box gives every goal d > 0 (the goals are impossible together).
+    Raises
+    ------
+    InputError
+        Bad bounds, steps, goals or responses.
+    DegenerateError
+        No setting in the box gives every goal d > 0 (the goals are impossible together).
 
-        Examples
-        --------
-        >>> from honed.doe.desirability import DesirabilityGoal
-        >>> best = optimize_desirability(
-        ...     {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0] * (1 - x[:, 0])},
-        ...     {"y": DesirabilityGoal(goal="maximize", low=0.0, high=0.25)})
-        >>> round(best.factors["a"], 4), round(best.overall, 6)
-        (0.5, 1.0)
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> best = optimize_desirability(
+    ...     {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0] * (1 - x[:, 0])},
+    ...     {"y": DesirabilityGoal(goal="maximize", low=0.0, high=0.25)})
+    >>> round(best.factors["a"], 4), round(best.overall, 6)
+    (0.5, 1.0)
     """
     names, low, high, step = _check_inputs(factors, responses, goals, steps)
     for label, value, minimum in (
@@ -704,13 +704,27 @@ def optimize_desirability(
         method = "continuous" if not discrete.any() else "lattice search"
     best = problem.describe(best_z)
     if not best.overall > 0:
+        for i, goal in enumerate(problem.goals):
+            column = y[:, problem.goal_index[i]]
+            if not np.any(d[:, i] > 0):
+                lo, hi = float(np.nanmin(column)), float(np.nanmax(column))
+                need = {
+                    "maximize": f"above {goal.low:g}",
+                    "minimize": f"below {goal.high:g}",
+                    "target": f"between {goal.low:g} and {goal.high:g}",
+                }[goal.goal]
+                raise DegenerateError(
+                    f"the goal of response {problem.goal_names[i]!r} cannot be met inside the "
+                    f"factor bounds: it ranges {lo:.4g} to {hi:.4g} there but d > 0 needs it "
+                    f"{need}; change its low/high limits or widen the factor bounds"
+                )
         y0 = problem.responses(best_z[None, :])
         worst = int(np.argmin(problem.desirabilities(y0)[0]))
         name = problem.goal_names[worst]
         raise DegenerateError(
             f"no setting of the factors gives every goal a desirability > 0 (response {name!r} "
             f"reaches {y0[0, problem.goal_index[worst]]:.4g} at the closest setting found); "
-            "widen its low/high limits or the factor bounds"
+            "the goals conflict: widen its low/high limits or the factor bounds"
         )
     if feasible_fraction < 1e-3:
         messages.append(
@@ -858,14 +872,14 @@ def profile_desirability(
 ) -> DesirabilityProfile:
     """Sweep each factor across its bounds through ``point`` (the others held).
 
-        Examples
-        --------
-        >>> from honed.doe.desirability import DesirabilityGoal
-        >>> p = profile_desirability({"a": 0.5}, {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0]},
-        ...                          {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)},
-        ...                          count=3)
-        >>> p.overall["a"]
-        array([0. , 0.5, 1. ])
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> p = profile_desirability({"a": 0.5}, {"a": (0.0, 1.0)}, {"y": lambda x: x[:, 0]},
+    ...                          {"y": DesirabilityGoal(goal="maximize", low=0.0, high=1.0)},
+    ...                          count=3)
+    >>> p.overall["a"]
+    array([0. , 0.5, 1. ])
     """
     names, low, high, _ = _check_inputs(factors, responses, goals, None)
     problem = _Problem(names, low, high, responses, dict(goals))
@@ -902,15 +916,15 @@ def slice_desirability(
 ) -> DesirabilitySlice:
     """Responses and D over a grid of two factors through ``point`` (for contour overlays).
 
-        Examples
-        --------
-        >>> from honed.doe.desirability import DesirabilityGoal
-        >>> s = slice_desirability({"a": 0.5, "b": 0.5}, {"a": (0, 1), "b": (0, 1)},
-        ...                        {"y": lambda x: x[:, 0] + x[:, 1]},
-        ...                        {"y": DesirabilityGoal(goal="maximize", low=1.0, high=2.0)},
-        ...                        ("a", "b"), count=3)
-        >>> s.feasible.astype(int).tolist()
-        [[0, 0, 0], [0, 0, 1], [0, 1, 1]]
+    Examples
+    --------
+    >>> from honed.doe.desirability import DesirabilityGoal
+    >>> s = slice_desirability({"a": 0.5, "b": 0.5}, {"a": (0, 1), "b": (0, 1)},
+    ...                        {"y": lambda x: x[:, 0] + x[:, 1]},
+    ...                        {"y": DesirabilityGoal(goal="maximize", low=1.0, high=2.0)},
+    ...                        ("a", "b"), count=3)
+    >>> s.feasible.astype(int).tolist()
+    [[0, 0, 0], [0, 0, 1], [0, 1, 1]]
     """
     names, low, high, _ = _check_inputs(factors, responses, goals, None)
     for name in pair:
