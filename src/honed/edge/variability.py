@@ -18,8 +18,9 @@ This module does each of them, and does them right where the usual tools do not:
   not against the residual as ``statsmodels.formula.api.ols`` + ``anova_lm`` do for every term;
   for unbalanced data it uses the exact expected-mean-square coefficients and a Satterthwaite
   synthesized denominator.  Variance components come from the ANOVA (method of moments, with
-  Satterthwaite χ² intervals) and from REML (with Satterthwaite χ² intervals from the
-  asymptotic variance); the share due to measurement (gauge R&R %contribution) when the
+  the exact χ² interval of the residual and Graybill-Wang MLS intervals of the differences of
+  mean squares) and from REML (with Satterthwaite χ² intervals from the asymptotic variance);
+  the share due to measurement (gauge R&R %contribution) when the
   replicates are repeat scans; and confidence intervals on insert means.
 - :func:`fit_along_edge` fits the parabola per edge and pooled (common curvature, one
   intercept per edge) with a test of location, and the paper's categorical ANOVA.
@@ -725,8 +726,11 @@ def analyze_nested_variance(
     For balanced data k1 = k2 = n and k3 = b·n, so MS_A / MS_B(A) ~ F(a-1, a(b-1)) exactly.
     Unbalanced, the denominator with the same expectation as MS_A under σ²_A = 0 is
     (k2/k1) MS_B(A) + (1 - k2/k1) MS_e, whose degrees of freedom are Satterthwaite's.
-    ANOVA (moment) estimates solve these equations; intervals are χ² intervals with the
-    Satterthwaite degrees of freedom of each estimate's mean-square combination.  REML
+    ANOVA (moment) estimates solve these equations; the residual's interval is the exact χ²
+    one, the insert's and edge's (differences of mean squares) the Graybill-Wang modified
+    large-sample intervals, which exist at a zero estimate and keep their coverage for small
+    components (the subtracted mean-square combination gets Satterthwaite degrees of freedom
+    when unbalanced).  REML
     estimates maximise the restricted likelihood; their intervals use df = 2 σ̂⁴ / var(σ̂²)
     from the REML information.  An insert mean's variance is
     σ²_B Σ_j n_ij²/n_i² + σ²/n_i (= MS_B(A)/(b n) balanced).
@@ -836,7 +840,7 @@ def analyze_nested_variance(
     total = ss_a + ss_b + ss_e
     rows.append(AnovaRow(source="total", df=n - 1.0, ss=total, ms=total / (n - 1)))
 
-    # ANOVA (moment) estimators with Satterthwaite intervals.
+    # ANOVA (moment) estimators with χ² / MLS intervals.
     if has_res:
         # σ²_B = (MS_B - MS_e)/k1 ; σ²_A = (MS_A - r MS_B - (1-r) MS_e)/k3 ; σ² = MS_e
         combos = {
