@@ -393,20 +393,36 @@ def zone_selection_blocks(res: ZoneSelectionStudy) -> list[Block]:
         f"radius {res.centre_radius_um:.4g} µm",
         digits=4,
     )
-    fig, ax = new_figure(width=5.5, height=3.4)
+    fig, (ax, bx) = new_figure(ncols=2, width=7.5, height=3.4)
     h_all = np.asarray(res.h_mm)
-    ax.plot(h_all, res.true_intercept + res.true_slope * h_all, "k-", lw=1, label="truth (centre)")
+    # Left: one series per strategy with the known K·h removed, so the zone effect is visible.
+    ax.axhline(res.true_intercept, color="k", lw=1, label="truth (centre radius)")
     for k, (name, ex) in enumerate(res.example.items()):
         h = np.asarray(ex["h_mm"])
-        f = np.asarray(ex["force"])
-        coef = np.polyfit(h, f, 1)
+        f = np.asarray(ex["force"]) - res.true_slope * h
+        coef = np.polyfit(h, np.asarray(ex["force"]), 1)
         color = _COLORS[k % len(_COLORS)]
         ax.plot(h, f, "o", ms=4, color=color, label=name)
-        ax.plot(h, np.polyval(coef, h), "--", lw=1, color=color)
+        ax.plot(h_all, np.polyval(coef, h_all) - res.true_slope * h_all, "--", lw=1, color=color)
     ax.set_xlabel("h [mm]")
-    ax.set_ylabel("F [N/mm]")
-    ax.legend(fontsize=7)
-    return [table, Figure(figure_to_svg(fig), "One simulated calibration series per strategy")]
+    ax.set_ylabel("F - K·h [N/mm]")
+    ax.legend(fontsize=6)
+    # Right: intercepts over all trials (mean ± sd) against the truth.
+    names = [s.strategy for s in res.strategies]
+    means = [s.intercept_mean for s in res.strategies]
+    sds = [s.intercept_sd for s in res.strategies]
+    bx.errorbar(range(len(names)), means, yerr=sds, fmt="o", capsize=4)
+    bx.axhline(res.true_intercept, color="k", lw=1)
+    bx.set_xticks(range(len(names)), names, fontsize=7)
+    bx.set_ylabel("fitted intercept [N/mm] (mean ± sd)")
+    return [
+        table,
+        Figure(
+            figure_to_svg(fig),
+            "Left: one simulated calibration series per strategy (K·h removed) with its fitted "
+            "line; right: the fitted intercepts over all trials",
+        ),
+    ]
 
 
 def comparison_section(comparisons: Sequence[Any], *, title: str) -> Section:
