@@ -64,6 +64,13 @@ def test_table2_is_the_half_fraction_with_generator_e_abcd(table3) -> None:
     np.testing.assert_allclose(coded[16:], 0.0, atol=1e-12)
 
 
+def test_table2_in_the_papers_order() -> None:
+    # Table 2 row by row: order="treatment" (number of high factors, then colexicographic).
+    design = design_fractional_factorial(paper.FACTORS, generators=["E=ABCD"], order="treatment")
+    rows = [tuple(int(v) for v in row) for row in design.coded]
+    assert rows == [signs for signs, _ in paper.PAPER_TABLE2]
+
+
 def test_table2_treatment_labels_except_the_misprinted_last_row() -> None:
     # Table 2's last column names the factors at their high level; trial 16 (all +) is printed
     # "vfar" although d is also high (erratum: it must be vfdar, the only all-high run).
@@ -136,7 +143,9 @@ def test_eq4_sigma_c_differs_within_its_standard_errors(reduced, table3) -> None
         diff = abs(fit.natural[term] - value)
         assert diff < tol.DOE_SIGMA_C_STDERR_TOL * fit.natural_stderr[term], term
     x = table3[list(NAMES)].to_numpy()
-    sse_printed = np.sum((table3["sigma_c"] - parse_expression(paper.PAPER_EQUATIONS["sigma_c"], NAMES)(x)) ** 2)
+    sse_printed = np.sum(
+        (table3["sigma_c"] - parse_expression(paper.PAPER_EQUATIONS["sigma_c"], NAMES)(x)) ** 2
+    )
     assert sse_printed - fit.anova["residual"]["ss"] > 1000.0
 
 

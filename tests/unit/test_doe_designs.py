@@ -80,9 +80,7 @@ def test_coding_roundtrip_table4() -> None:
 
 
 def test_summary_and_columns() -> None:
-    d = design_fractional_factorial(
-        {n: (0, 1) for n in "abcde"}, generators=["E=ABCD"], center=1
-    )
+    d = design_fractional_factorial({n: (0, 1) for n in "abcde"}, generators=["E=ABCD"], center=1)
     assert "I = +ABCDE" in d.summary() and "resolution: V" in d.summary()
     cols = d.columns()
     assert list(cols) == ["run", "a", "b", "c", "d", "e", "point_type"]
@@ -121,5 +119,7 @@ def test_errors() -> None:
         design_central_composite(f, alpha=-1.0)
     with pytest.raises(InputError, match="at least 3 factors"):
         design_box_behnken({"a": (0, 1), "b": (0, 1)})
+    with pytest.raises(InputError, match="order='paper' is not supported"):
+        design_fractional_factorial(f, order="paper")
     with pytest.raises(InputError, match="at most 25 factors"):
         factor_letters(30)

@@ -131,6 +131,9 @@ def design_cmd(
     kind: Annotated[
         str, typer.Option("--kind", help="factorial | central-composite | box-behnken")
     ] = "factorial",
+    order: Annotated[
+        str, typer.Option("--order", help="standard (Yates) | treatment (as Table 2).")
+    ] = "standard",
     alpha: Annotated[
         str, typer.Option("--alpha", help="CCD axial distance: rotatable | face | a number.")
     ] = "rotatable",
@@ -149,7 +152,12 @@ def design_cmd(
     randomize = seed is not None
     if kind == "factorial":
         design = design_fractional_factorial(
-            factors, generators=generator, center=center, randomize=randomize, rng=seed
+            factors,
+            generators=generator,
+            center=center,
+            order=order,
+            randomize=randomize,
+            rng=seed,
         )
     elif kind == "central-composite":
         try:

@@ -361,6 +361,7 @@ def design_fractional_factorial(
     *,
     generators: Sequence[str] = (),
     center: int = 0,
+    order: str = "standard",
     randomize: bool = False,
     rng: np.random.Generator | int | None = None,
 ) -> Design:
@@ -375,6 +376,10 @@ def design_fractional_factorial(
         Empty for the full 2^k design.
     center : int
         Number of centre runs appended (coded 0) [-].
+    order : {"standard", "treatment"}
+        ``standard``: Yates order of the base factors.  ``treatment``: by the number of
+        factors at their high level, then the last high factor, then lexicographically (the
+        order of Table 2).
     randomize : bool
         Randomize the run order (``rng`` seeds it); ``standard_order`` keeps the Yates order.
     rng : numpy.random.Generator, int or None
@@ -403,10 +408,18 @@ def design_fractional_factorial(
     (('+ABCDE',), 5, 20)
     >>> d.aliases["AB"]
     ['CDE']
+    >>> design_fractional_factorial({"a": (0, 1), "b": (0, 1), "c": (0, 1)}, generators=["C=AB"],
+    ...                             order="treatment").treatment
+    ('a', 'b', 'c', 'abc')
     """
     names, low, high = _check_factors(factors)
     center = _check_center(center)
     coded, letters, relation, resolution, aliases = _factorial_core(names, generators)
+    check_choice(order, ("standard", "treatment"), name="order")
+    if order == "treatment":
+        highs = [tuple(np.flatnonzero(row > 0).tolist()) for row in coded]
+        keys = [(len(h), h[-1] if h else -1, h) for h in highs]
+        coded = coded[sorted(range(len(keys)), key=keys.__getitem__)]
     kind = f"2^{len(names)}" if not generators else f"2^({len(names)}-{len(generators)})"
     if center:
         coded = np.vstack([coded, np.zeros((center, len(names)))])
