@@ -1,30 +1,38 @@
 """Batch workloads of the science modules, run on :mod:`honed.parallel`.
 
-Each function here wraps one module's unit of work (a pure function of its inputs, a size and a
-:class:`numpy.random.SeedSequence`) so that it runs in process or on a Dask cluster with the
-same result:
+Each function here runs one module's unit of work (a pure function of its item) on
+:mod:`honed.parallel`, in process or on a Dask cluster with the same result:
 
-
+- :func:`sweep_design_grid` -- the probe artifact/measurement-plan design over a full grid of
+  facet angle × γ threshold × γ range × readings per facet (one design per item).
 - :func:`edge_radius_records` -- read and measure a batch of edge-profile files, one record or
   exception per file (the batched unit of ``honed edge radius`` over folders; streaming,
   resume and the file lists are in :mod:`honed.cli._batch`).
 
 The probe Monte Carlo (:func:`honed.probe.uncertainty.run_monte_carlo`) and desirability
-robustness (:func:`honed.doe.robustness.evaluate_robustness`) take ``scheduler=`` directly.  This module is light to import (the
-workers of a Dask cluster import it), so it loads the science and file modules lazily.
+robustness (:func:`honed.doe.robustness.evaluate_robustness`) take ``scheduler=`` directly.
+This module is light to import (the workers of a Dask cluster import it), so it loads the
+science and file modules lazily.
 """
 
 from __future__ import annotations
 
 import importlib
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
-from honed.errors import HonedError, HonedWarning, InputError
+import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["EDGE_RADIUS_FIELDS", "edge_radius_records"]
+from honed._results import Result
+from honed.errors import HonedError, HonedWarning, InputError
+from honed.parallel import map_items
+
+__all__ = ["EDGE_RADIUS_FIELDS", "DesignGrid", "edge_radius_records", "sweep_design_grid"]
 
 #: Per-file fields of ``honed edge radius`` (DESIGN.md "JSON keys"), in CSV column order.
 EDGE_RADIUS_FIELDS = (
@@ -170,3 +178,182 @@ def edge_radius_records(
         if isinstance(value, list) and len(value) == 1 and str(paths[i]) == value[0]["file"]:
             out[i] = value[0]
     return [r if r is not None else HonedError("not measured") for r in out]
+
+
+# --------------------------------------------------------------------------- probe design grid
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DesignGrid(Result):
+    """Predicted calibration quality over a grid of artifact and measurement-plan designs.
+
+    Axes (in this order): facet angle α [deg], first reading (threshold) γ offset [mm], reading
+    range [mm], readings per facet k [1]; each design is oriented for equal approach angles
+    (minimax) as in :func:`honed.probe.design.sweep_design`.  Arrays have the grid's shape.
+
+    Attributes
+    ----------
+    alpha_deg, gamma_offset, gamma_range, points_per_facet : ndarray
+        The axes.
+    working_range : float
+        Range over which the point uncertainty is judged, the same for every design [mm].
+    condition_number, condition_number_mid : ndarray
+        κ(G) (the paper's) and κ with t at mid stand-off.
+    point_uncertainty, t_mid_uncertainty : ndarray
+        Predicted standard uncertainty of a measured point and of t at mid stand-off [mm].
+    max_approach_deg : ndarray
+        Largest approach angle of the oriented design [deg].
+    best : dict
+        The design with the smallest point uncertainty.
+    """
+
+    alpha_deg: NDArray[np.float64]
+    gamma_offset: NDArray[np.float64]
+    gamma_range: NDArray[np.float64]
+    points_per_facet: NDArray[np.int64]
+    working_range: float
+    geometry: str
+    condition_number: NDArray[np.float64]
+    condition_number_mid: NDArray[np.float64]
+    point_uncertainty: NDArray[np.float64]
+    t_mid_uncertainty: NDArray[np.float64]
+    max_approach_deg: NDArray[np.float64]
+    best: dict[str, float]
+
+    def _extra_dict(self) -> dict[str, Any]:
+        return {
+            "units": {
+                "alpha_deg": "deg",
+                "gamma_offset": "mm",
+                "gamma_range": "mm",
+                "points_per_facet": "1",
+                "working_range": "mm",
+                "point_uncertainty": "mm",
+                "t_mid_uncertainty": "mm",
+                "max_approach_deg": "deg",
+            }
+        }
+
+
+def _design_point(
+    item: tuple[float, float, float, int], *, options: dict[str, Any]
+) -> tuple[float, float, float, float, float]:
+    from honed.probe.design import sweep_design
+
+    alpha, offset, span, k = item
+    sw = sweep_design(
+        "alpha", [alpha], gamma_offset=offset, gamma_range=span, points_per_facet=k, **options
+    )
+    return (
+        float(sw.condition_number[0]),
+        float(sw.condition_number_mid[0]),
+        float(sw.point_uncertainty[0]),
+        float(sw.t_mid_uncertainty[0]),
+        float(sw.max_approach_deg[0]),
+    )
+
+
+def sweep_design_grid(
+    *,
+    alpha_deg: Sequence[float],
+    gamma_offset: Sequence[float] = (0.0,),
+    gamma_range: Sequence[float] = (4.0,),
+    points_per_facet: Sequence[int] = (16,),
+    geometry: str = "corner",
+    working_range: float | None = None,
+    sigmas: dict[str, float] | None = None,
+    scheduler: Any = None,
+    progress: Callable[[int], None] | None = None,
+) -> DesignGrid:
+    """Evaluate every combination of facet angle × γ threshold × γ range × readings per facet.
+
+    The ``honed probe design`` sweeps vary one parameter at a time; this is the full grid, one
+    design per item on :mod:`honed.parallel` (in process, or on Dask with ``scheduler``).
+    Deterministic: the same grid on any scheduler.
+
+    Parameters
+    ----------
+    alpha_deg : sequence of float
+        Facet angles α [deg].
+    gamma_offset, gamma_range : sequence of float
+        First reading and reading range [mm].
+    points_per_facet : sequence of int
+        Readings per facet.
+    geometry : {"corner", "pyramid"}
+        Artifact geometry (see :func:`honed.probe.design.artifact_normals`).
+    working_range : float, optional
+        Range over which a measured point's uncertainty is judged [mm]; default the largest
+        ``gamma_range``, so every design is judged over the same range.
+    sigmas : dict, optional
+        ``sigma_gamma``, ``sigma_quill``, ``sigma_normal``, ``sigma_position`` (defaults of
+        :mod:`honed.probe.design`).
+    scheduler : str, Executor or None
+        Where to run.
+    progress : callable, optional
+        Called with the number of designs finished per task.
+
+    Returns
+    -------
+    DesignGrid
+
+    Raises
+    ------
+    InputError
+        An empty axis, or an invalid design value (see :func:`~honed.probe.design.sweep_design`).
+
+    Examples
+    --------
+    >>> grid = sweep_design_grid(alpha_deg=[40.0, 60.0], points_per_facet=[8, 16])
+    >>> grid.point_uncertainty.shape
+    (2, 1, 1, 2)
+    >>> bool(grid.point_uncertainty[1, 0, 0, 1] < grid.point_uncertainty[1, 0, 0, 0])
+    True
+    """
+    import itertools
+
+    axes = {
+        "alpha_deg": np.asarray(alpha_deg, dtype=float),
+        "gamma_offset": np.asarray(gamma_offset, dtype=float),
+        "gamma_range": np.asarray(gamma_range, dtype=float),
+        "points_per_facet": np.asarray(points_per_facet, dtype=np.int64),
+    }
+    for name, axis in axes.items():
+        if axis.ndim != 1 or axis.size == 0:
+            raise InputError(f"{name} must be a non-empty list of values; got {axis.tolist()!r}")
+    work = float(axes["gamma_range"].max()) if working_range is None else float(working_range)
+    options: dict[str, Any] = {"geometry": geometry, "working_range": work, **(sigmas or {})}
+    items = list(
+        itertools.product(
+            axes["alpha_deg"].tolist(),
+            axes["gamma_offset"].tolist(),
+            axes["gamma_range"].tolist(),
+            axes["points_per_facet"].tolist(),
+        )
+    )
+    values = map_items(
+        partial(_design_point, options=options), items, scheduler=scheduler, progress=progress
+    )
+    shape = tuple(axis.size for axis in axes.values())
+    table = np.array(values, dtype=float).reshape(*shape, 5)
+    best = int(np.argmin(table[..., 2]))
+    a, o, r, k = items[best]
+    return DesignGrid(
+        alpha_deg=axes["alpha_deg"],
+        gamma_offset=axes["gamma_offset"],
+        gamma_range=axes["gamma_range"],
+        points_per_facet=axes["points_per_facet"],
+        working_range=work,
+        geometry=geometry,
+        condition_number=table[..., 0],
+        condition_number_mid=table[..., 1],
+        point_uncertainty=table[..., 2],
+        t_mid_uncertainty=table[..., 3],
+        max_approach_deg=table[..., 4],
+        best={
+            "alpha_deg": a,
+            "gamma_offset": o,
+            "gamma_range": r,
+            "points_per_facet": float(k),
+            "point_uncertainty": float(table[..., 2].flat[best]),
+        },
+    )

@@ -203,3 +203,17 @@ def test_desirability_robustness_on_the_cluster_equals_in_process(address: str) 
     there = evaluate_robustness([response], {"v": 10.0, "f": 0.04}, scheduler=address, **kwargs)
     assert here.overall_samples.tobytes() == there.overall_samples.tobytes()
     assert here.to_dict() == there.to_dict()
+
+
+def test_probe_design_grid_on_the_cluster_equals_in_process(address: str) -> None:
+    from honed.workloads import sweep_design_grid
+
+    axes = {
+        "alpha_deg": [20.0, 45.0, 70.0],
+        "gamma_offset": [0.0, 2.0],
+        "points_per_facet": [6, 12],
+    }
+    here = sweep_design_grid(**axes)
+    there = sweep_design_grid(**axes, scheduler=address)
+    assert here.to_dict() == there.to_dict()
+    assert here.point_uncertainty.tobytes() == there.point_uncertainty.tobytes()
