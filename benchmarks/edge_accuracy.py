@@ -70,6 +70,28 @@ def check_targets(rows: list[AccuracyRow]) -> tuple[bool, str]:
     return ok, text
 
 
+def method_summary(rows: list[AccuracyRow]) -> str:
+    """Per method, over the target region (σz ≤ 0.25 µm, r ≥ 10 µm): worst bias, stderr ratio."""
+    lines = [
+        "| method (σz ≤ 0.25 µm, r ≥ 10 µm) | worst abs(bias) [% of r] | median abs(bias) "
+        "| stderr / spread (min–max) | failed fits |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    methods = list(dict.fromkeys(r.method for r in rows))
+    for name in methods:
+        sel = [r for r in rows if r.method == name and r.noise_um <= 0.25 and r.radius_um >= 10]
+        bias = np.array([abs(r.bias_pct) for r in sel])
+        ratio = np.array([r.stderr_ratio for r in sel])
+        ratio = ratio[np.isfinite(ratio)]
+        span = f"{ratio.min():.2f}–{ratio.max():.2f}" if ratio.size else "no stderr"
+        lines.append(
+            f"| {name} | {_fmt(float(np.nanmax(bias)), 3, 100.0)} "
+            f"| {_fmt(float(np.nanmedian(bias)), 3, 100.0)} | {span} "
+            f"| {sum(r.n_failed for r in sel)} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=200, help="profiles per condition")
@@ -83,7 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     ok, summary = check_targets(rows)
     body = (
-        f"{table(rows)}\n\n{summary}.\n\nProduced by `python -m benchmarks.edge_accuracy "
+        f"{method_summary(rows)}\n\n{summary}.\n\nAll conditions:\n\n{table(rows)}\n\n"
+        "Produced by `python -m benchmarks.edge_accuracy "
         f"--trials {args.trials} --seed {args.seed}` ({args.trials} profiles per condition, "
         "2 % spikes, tilt ±5°)."
     )
