@@ -101,9 +101,10 @@ def main() -> None:
     warnings.simplefilter("ignore", HonedWarning)
     rows: list[tuple[str, float, float]] = []
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     fits = measure_edge_radii(profiles)
     t = time.perf_counter() - start
+    cpu = time.process_time() - cpu
     err = np.abs(np.array([f.radius_um for f in fits]) - radii)
     rows.append(
         ("honed measure_edge_radii (global, batched)", _rate(len(fits), t), float(np.median(err)))
@@ -146,9 +147,12 @@ def main() -> None:
     print(f"{'method':<{width}}  {'profiles/s':>11}  {'honed / it':>10}  {'median |err| µm':>16}")
     for name, rate, med in rows:
         print(f"{name:<{width}}  {rate:>11.0f}  {ours / rate:>10.2f}  {med:>16.4f}")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(
-        f"global fits converged: {n_conv}/{len(fits)}; target ≥ 1000 profiles/s: "
-        f"{'met' if ours >= 1000 else 'NOT met'} ({ours:.0f}/s)"
+        f"global fits converged: {n_conv}/{len(fits)}; honed batched: {ours:.0f} profiles/s "
+        f"wall, {_rate(len(fits), cpu):.0f} per CPU second (load average {load:.1f} on "
+        f"{os.cpu_count()} cores); target ≥ 1000 profiles/s: "
+        f"{'met' if ours >= 1000 else 'NOT met'} on wall time"
     )
 
 
