@@ -72,6 +72,9 @@ MIN_POINTS = 12
 PLAUSIBLE_RADIUS_UM = (0.1, 2000.0)
 """Radii outside this range [µm] are taken as a unit mistake (mm read as µm or back)."""
 
+STEP_TOL = 0.1
+"""Convergence: the last accepted step is below this fraction of every standard error."""
+
 COARSE_POINTS = 150
 """Points per profile in the coarse stages of the global fit (start, Huber, first Tukey)."""
 
@@ -236,16 +239,28 @@ def _rho(u: FloatArray, loss: str) -> FloatArray:
     a = np.abs(u)
     if loss == "huber":
         return np.where(a <= _HUBER_C, 0.5 * u * u, _HUBER_C * a - 0.5 * _HUBER_C**2)
-    q = np.minimum(a / _TUKEY_C, 1.0)
-    return (_TUKEY_C**2 / 6.0) * (1.0 - (1.0 - q * q) ** 3)
+    # In place, without np.power (a hot loop): c²/6 (1 - (1 - q²)³), q = min(|u|/c, 1).
+    q = np.minimum(a, _TUKEY_C, out=a)
+    q *= 1.0 / _TUKEY_C
+    q *= q
+    np.subtract(1.0, q, out=q)
+    t3 = q * q
+    t3 *= q
+    np.subtract(1.0, t3, out=t3)
+    t3 *= _TUKEY_C**2 / 6.0
+    return t3
 
 
 def _weight(u: FloatArray, loss: str) -> FloatArray:
     a = np.abs(u)
     if loss == "huber":
         return np.minimum(1.0, _HUBER_C / np.maximum(a, 1e-300))
-    q = np.minimum(a / _TUKEY_C, 1.0)
-    return (1.0 - q * q) ** 2
+    q = np.minimum(a, _TUKEY_C, out=a)
+    q *= 1.0 / _TUKEY_C
+    q *= q
+    np.subtract(1.0, q, out=q)
+    q *= q
+    return q
 
 
 def _psi_prime(u: FloatArray, loss: str) -> FloatArray:
@@ -285,25 +300,35 @@ def _model(
     c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
     u = x - cx
     if residual == "vertical":
+        # (Written with in-place operations and per-row constants: this is the hot loop.)
         side1 = u > r * c1
-        side2 = u < r * c2
-        flank = side1 | side2
+        flank = side1 | (u < r * c2)
         cs = np.where(side1, c1, c2)
-        sn = np.where(side1, s1, s2)
-        inv_sn = 1.0 / sn
-        arc_h = np.sqrt(np.maximum(r * r - u * u, (1e-9 * r) ** 2))
-        model = cz + np.where(flank, (r - u * cs) * inv_sn, arc_h)
-        e = z - model
+        inv_sn = np.where(side1, 1.0 / s1, 1.0 / s2)
+        arc_h = u * u
+        np.subtract(r * r, arc_h, out=arc_h)
+        np.maximum(arc_h, (1e-9 * r) ** 2, out=arc_h)
+        np.sqrt(arc_h, out=arc_h)
+        line = u * cs
+        np.subtract(r, line, out=line)
+        line *= inv_sn
+        e = np.where(flank, line, arc_h)
+        e += cz
+        np.subtract(z, e, out=e)
         if not want_jac:
             return e, None
         jac = np.empty((x.shape[0], 5, x.shape[1]))
-        inv_h = 1.0 / arc_h
-        jac[:, 0] = -np.where(flank, cs * inv_sn, u * inv_h)
+        inv_h = np.divide(1.0, arc_h, out=arc_h)
+        np.negative(np.where(flank, cs * inv_sn, u * inv_h), out=jac[:, 0])
         jac[:, 1] = -1.0
-        jac[:, 2] = -np.where(flank, inv_sn, r * inv_h)
-        dth = np.where(flank, (u - r * cs) * inv_sn * inv_sn, 0.0)
-        jac[:, 3] = -dth
-        jac[:, 4] = -dth * np.where(side1, 0.5, -0.5)
+        np.negative(np.where(flank, inv_sn, r * inv_h), out=jac[:, 2])
+        dth = r * cs
+        np.subtract(u, dth, out=dth)
+        dth *= inv_sn
+        dth *= inv_sn
+        dth[~flank] = 0.0
+        np.negative(dth, out=jac[:, 3])
+        np.multiply(dth, np.where(side1, -0.5, 0.5), out=jac[:, 4])
         return e, jac
     v = z - cz
     ang = np.arctan2(v, u) - phi
@@ -557,11 +582,12 @@ def _solve_lm(
         gi = np.flatnonzero(better)
         bi = idx[gi]
         rel = np.abs(cost[bi] - ct[gi]) / np.maximum(cost[bi], 1e-300)
-        # Converged when the accepted step is below 1 % of every parameter's standard error
-        # (s·sqrt(diag A⁻¹)): stopping there moves the estimate by far less than its noise.
+        # Converged when the accepted step is below STEP_TOL of every parameter's standard
+        # error (s·sqrt(diag A⁻¹)); Gauss-Newton converges quadratically here, so the step
+        # not taken is ~STEP_TOL² of a standard error, far below the noise.
         with np.errstate(all="ignore"):
             se = sa[gi] * np.sqrt(np.abs(np.diagonal(_inv(a_mat[gi]), axis1=1, axis2=2)))
-        small = np.all(np.abs(step[gi]) <= 1e-2 * se, axis=1)
+        small = np.all(np.abs(step[gi]) <= STEP_TOL * se, axis=1)
         if gi.size == m:  # every row improved: take the new arrays without copying
             p, e, jac = trial, et, jt
             cost = ct
@@ -848,7 +874,7 @@ def _form_factors(
         e = np.where(better[:, None], et, e)
         jac = np.where(better[:, None, None], jac_t, jac)
         shrink = np.where(better, np.minimum(1.0, 2.0 * shrink), 0.25 * shrink)
-        if np.all((np.abs(step) <= 1e-2 * se_q) | (np.abs(step) <= 1e-9 * (1.0 + q))):
+        if np.all((np.abs(step) <= STEP_TOL * se_q) | (np.abs(step) <= 1e-9 * (1.0 + q))):
             break
     w = np.where(mask, _weight(e / sc, "tukey"), 0.0)
     # The Jacobian at the final estimate gives the covariance.
