@@ -447,7 +447,8 @@ def demo_sections(out_dir: Path) -> list[Section]:
             fit_section(full, lenth=full.lenth(), title="DIMI: full Eq. (2) model (effects)")
         )
         subsections += [
-            fit_section(f, title=f"Eq. ({paper.EQUATION_NUMBERS[r]}): {r}") for r, f in fits.items()
+            fit_section(f, title=f"Eq. ({paper.EQUATION_NUMBERS[r]}): {r}", effects=False)
+            for r, f in fits.items()
         ]
         subsections.append(reproduction_section(reproduction))
         for group in PAPER_GROUPS:

@@ -169,7 +169,10 @@ class _Problem:
             for j in range(x.shape[1]):
                 if not exps[:, j].any():
                     continue
-                powers = x[:, j : j + 1] ** np.arange(top + 1)
+                powers = np.empty((x.shape[0], top + 1))
+                powers[:, 0] = 1.0
+                for p in range(1, top + 1):
+                    powers[:, p] = powers[:, p - 1] * x[:, j]
                 features *= powers[:, exps[:, j]]
             return features @ coefs
         with np.errstate(all="ignore"):

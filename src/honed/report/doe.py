@@ -96,9 +96,14 @@ def _effects_figure(fit: ResponseSurfaceFit, lenth: LenthResult | None) -> Figur
 
 
 def fit_section(
-    fit: ResponseSurfaceFit, *, lenth: LenthResult | None = None, title: str | None = None
+    fit: ResponseSurfaceFit,
+    *,
+    lenth: LenthResult | None = None,
+    title: str | None = None,
+    effects: bool = True,
 ) -> Section:
-    """ANOVA, coefficients (coded and natural), the equation and the effects plots."""
+    """ANOVA, coefficients (coded and natural), the equation and (``effects``) the Pareto and
+    half-normal plots of the effects."""
     F, p = fit.term_F()
     coef_rows = [
         [
@@ -154,8 +159,9 @@ def fit_section(
             },
             digits=4,
         ),
-        _effects_figure(fit, lenth),
     ]
+    if effects:
+        blocks.append(_effects_figure(fit, lenth))
     blocks.extend(Text(f"Warning: {w}") for w in fit.warnings)
     return Section(title or f"Response surface: {fit.response}", blocks, level=3)
 
