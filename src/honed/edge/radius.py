@@ -10,7 +10,8 @@ Two methods:
     β.  The start comes from robust straight-line fits to the outer quarters of the profile
     (the faces) and an algebraic (Kasa) circle through the points that leave both lines; a
     damped Gauss–Newton (Levenberg–Marquardt) iteration runs on many profiles at once
-    (:func:`measure_edge_radii`), with a second start for profiles that do not converge.
+    (:func:`measure_edge_radii`), with further starts for profiles that do not converge or
+    fall into a false minimum (collapsed radius, many rejected points).
 ``method="segmented"``
     The classic procedure of commercial edge-measurement software and most of the
     literature: fit the two faces, cut the hone out where the profile leaves them by more
