@@ -140,3 +140,9 @@ EDGE_MEAN_R2_ATOL = 0.15
 # Median P-value over 300 simulated studies within this factor of the paper's P (Monte Carlo
 # error of the median ~15 %; the factor states "typical", not "equal").
 EDGE_P_MEDIAN_FACTOR = 2.0
+
+# --- scale (honed.parallel, workloads, desirability robustness) ------------------------------
+# Monte Carlo estimates (a mean, a standard deviation, a proportion) are compared with their
+# analytic values within this many of their own standard errors: 5 SE is exceeded with
+# probability 6e-7 by chance, so a failure means a wrong formula, not bad luck.
+MC_STANDARD_ERRORS = 5.0

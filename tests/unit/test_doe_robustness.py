@@ -14,6 +14,7 @@ from honed.doe.robustness import (
 )
 from honed.doe.rsm import fit_response_surface
 from honed.errors import InputError
+from tests.tolerances import MC_STANDARD_ERRORS as K
 
 MAXIMIZE = DesirabilityGoal(goal="maximize", low=0.0, high=10.0)
 
@@ -41,12 +42,12 @@ def test_linear_response_matches_the_analytic_spread() -> None:
     expected_sd = np.sqrt(var_y) / 10.0
     nominal = (b[0] + b[1] * x0) / 10.0
     assert res.nominal_overall == pytest.approx(nominal, rel=1e-12)
-    # 60 000 trials: the sd of the mean is sd/245 and of the sd about sd/346; 5 of those
-    assert res.mean_overall == pytest.approx(nominal, abs=5 * expected_sd / 245)
-    assert res.sd_overall == pytest.approx(expected_sd, rel=5 / 346)
+    # 60 000 trials: the standard error of the mean is sd/245 and of the sd about sd/346
+    assert res.mean_overall == pytest.approx(nominal, abs=K * expected_sd / 245)
+    assert res.sd_overall == pytest.approx(expected_sd, rel=K / 346)
     assert res.probability_feasible == 1.0
     assert res.coefficient_uncertainty
-    assert res.response_sd["y"] == pytest.approx(np.sqrt(var_y), rel=5 / 346)
+    assert res.response_sd["y"] == pytest.approx(np.sqrt(var_y), rel=K / 346)
 
 
 def test_without_noise_every_trial_is_the_nominal_point() -> None:
@@ -75,8 +76,8 @@ def test_an_optimum_on_a_cliff_loses_feasibility() -> None:
     from scipy.stats import norm
 
     p = 2 * norm.cdf(np.sqrt(1 / 20) / 0.5) - 1
-    # binomial sd of a proportion from 40 000 trials is at most 0.0025; 5 of those
-    assert res.probability_feasible == pytest.approx(p, abs=0.0125)
+    # the binomial standard error of a proportion from 40 000 trials is at most 0.0025
+    assert res.probability_feasible == pytest.approx(p, abs=K * 0.0025)
     assert res.nominal_overall == 1.0
     assert res.mean_overall < 0.5
 
