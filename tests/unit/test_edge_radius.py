@@ -250,3 +250,32 @@ def test_batch_reports_the_profile_without_an_edge() -> None:
     with pytest.raises(DegenerateError, match="profile flat.csv"):
         measure_edge_radii([good, bad])
     assert math.isfinite(measure_edge_radii([good])[0].radius_um)
+
+
+def test_spikes_at_the_apex_do_not_collapse_the_radius() -> None:
+    """Upward spikes next to the sharp apex once gave a near-zero start radius (regression)."""
+    prof, _ = synthesize_edge_profile(radius_um=10.0, wedge_angle_deg=75.0, noise_um=0.25, rng=9)
+    z = prof.z.copy()
+    top = int(np.argmax(z))
+    z[[top - 3, top, top + 3]] += 5.0
+    est = _quiet(measure_edge_radius, make_profile(prof.x, z))
+    assert est.converged
+    assert abs(est.radius_um - 10.0) < 4 * est.radius_stderr_um
+
+
+def test_false_minimum_regression() -> None:
+    """Profile 759 of this stream once converged to r ≈ 0.006 µm (a sharp wedge with the hone
+    rejected as outliers); the spike-proof start and the restart rule must recover r."""
+    gen = np.random.default_rng(5)
+    for _ in range(760):
+        prof, _ = synthesize_edge_profile(
+            radius_um=10.0,
+            wedge_angle_deg=75.0,
+            tilt_deg=float(gen.uniform(-5, 5)),
+            offset_um=(float(gen.uniform(-1, 1)), float(gen.uniform(-1, 1))),
+            noise_um=0.25,
+            spike_fraction=0.02,
+            rng=gen,
+        )
+    est = _quiet(measure_edge_radius, prof)
+    assert abs(est.radius_um - 10.0) < 4 * est.radius_stderr_um
