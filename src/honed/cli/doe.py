@@ -368,7 +368,8 @@ def optimize_cmd(
     quiet: QuietOption = False,
 ) -> None:
     """Maximize the composite desirability of the responses in SPEC.toml."""
-    spec = load_optimization_spec(spec_path)
+    with _relay_warnings():
+        spec = load_optimization_spec(spec_path)
     with _relay_warnings(echo=json_output):
         opt = run_spec(spec)
     result, text = _optimum_json(opt), opt.summary()
