@@ -40,6 +40,7 @@ import contextlib
 import math
 import os
 import re
+import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, TypeVar
@@ -209,6 +210,29 @@ class Executor:
             self._client.cancel(futures)
 
 
+@contextlib.contextmanager
+def _main_script_hidden() -> Iterator[None]:
+    """Start worker processes without re-running the main script in each of them.
+
+    Worker processes are spawned; multiprocessing makes each one import the parent's main
+    script first (``__mp_main__``).  For the ``honed`` command that is the whole command line
+    (typer, rich, the report stack: seconds per worker), and the workers need none of it: tasks
+    are honed functions, and functions defined in a main script travel by value (cloudpickle).
+    So the script's path is hidden while the cluster starts.  Modules run with ``-m`` are left
+    alone.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or path is None or getattr(main, "__spec__", None) is not None:
+        yield
+        return
+    del main.__file__
+    try:
+        yield
+    finally:
+        main.__file__ = path
+
+
 def _client_executor(client: Any) -> Executor:
     return Executor(client, description=f"dask {client.scheduler.address}")
 
@@ -258,15 +282,16 @@ def open_scheduler(scheduler: str | Executor | Any | None = None) -> Iterator[Ex
 
     if spec.kind == "local":
         try:
-            cluster = distributed.LocalCluster(
-                n_workers=spec.n_workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # no fixed port 8787
-                silence_logs=logging.ERROR,
-            )
+            with _main_script_hidden():
+                cluster = distributed.LocalCluster(
+                    n_workers=spec.n_workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # no fixed port 8787
+                    silence_logs=logging.ERROR,
+                )
         except (RuntimeError, OSError) as exc:
             raise HonedError(
                 f"could not start a local Dask cluster with {spec.n_workers} worker(s) ({exc}); "

@@ -254,3 +254,23 @@ def test_in_process_runs_never_import_dask() -> None:
         "assert not [m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')]\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_main_script_is_hidden_only_while_workers_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    import types
+
+    from honed.parallel import _main_script_hidden
+
+    script = types.ModuleType("__main__")
+    script.__file__ = "/usr/bin/honed"
+    script.__spec__ = None
+    monkeypatch.setitem(sys.modules, "__main__", script)
+    with _main_script_hidden():
+        assert not hasattr(script, "__file__")
+    assert script.__file__ == "/usr/bin/honed"
+    module = types.ModuleType("__main__")
+    module.__file__ = "/x/benchmarks/__main__.py"
+    module.__spec__ = types.SimpleNamespace(name="benchmarks.__main__")  # type: ignore[assignment]
+    monkeypatch.setitem(sys.modules, "__main__", module)
+    with _main_script_hidden():
+        assert module.__file__ == "/x/benchmarks/__main__.py"  # run with -m: left alone

@@ -217,3 +217,26 @@ def test_probe_design_grid_on_the_cluster_equals_in_process(address: str) -> Non
     there = sweep_design_grid(**axes, scheduler=address)
     assert here.to_dict() == there.to_dict()
     assert here.point_uncertainty.tobytes() == there.point_uncertainty.tobytes()
+
+
+def test_a_script_without_main_guard_can_start_a_local_cluster(tmp_path: Path) -> None:
+    # workers do not re-run the script (it would start clusters recursively)
+    script = tmp_path / "batch.py"
+    script.write_text(
+        "import numpy as np\n"
+        "from honed.parallel import map_chunks, stack_chunks\n"
+        "def draw(n, s):\n"
+        "    return np.random.default_rng(s).normal(size=n)\n"
+        "print('script body', __name__)\n"
+        "x = stack_chunks(map_chunks(draw, 500, block_size=100, seed=1, scheduler='local:1'))\n"
+        "y = stack_chunks(map_chunks(draw, 500, block_size=100, seed=1))\n"
+        "print('equal', bool((x == y).all()))\n"
+    )
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == ["script body __main__", "equal True"]
