@@ -696,6 +696,8 @@ def optimize_desirability(
                 z = _refine(problem, z, free)
             if discrete.any():
                 z = _lattice_climb(problem, z, discrete, counts)
+            else:
+                results.append(candidates[i])  # kept should a local refinement fail
             results.append(z)
         results.append(screen[order[0]])
         zs = np.array(results)
