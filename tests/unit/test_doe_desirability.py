@@ -17,8 +17,12 @@ from honed.errors import InputError
 
 
 def test_one_sided_with_shapes() -> None:
-    np.testing.assert_allclose(desirability_maximize([5, 8.75, 20, 30], 5, 20, shape=2), [0, 1 / 16, 1, 1])
-    np.testing.assert_allclose(desirability_minimize([0.1, 0.35, 0.8], 0.2, 0.8, shape=0.5), [1, 0.5**0.5 * 1.5**0.5, 0])
+    np.testing.assert_allclose(
+        desirability_maximize([5, 8.75, 20, 30], 5, 20, shape=2), [0, 1 / 16, 1, 1]
+    )
+    np.testing.assert_allclose(
+        desirability_minimize([0.1, 0.35, 0.8], 0.2, 0.8, shape=0.5), [1, 0.5**0.5 * 1.5**0.5, 0]
+    )
 
 
 def test_target_two_exponents() -> None:

@@ -111,7 +111,9 @@ def test_curvature_equals_single_lack_of_fit_df() -> None:
     data["y"] = data["y"] + np.r_[np.zeros(8), np.full(4, 1.5)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        fit = fit_response_surface(data, FACTORS, "y", model=["a", "b", "c", "a:b", "a:c", "b:c", "a:b:c"])
+        fit = fit_response_surface(
+            data, FACTORS, "y", model=["a", "b", "c", "a:b", "a:c", "b:c", "a:b:c"]
+        )
     assert fit.df_lack_of_fit == 1
     assert fit.anova["lack_of_fit"]["ss"] == pytest.approx(fit.curvature["ss"], rel=1e-10)
     assert "curvature" in fit.bookkeeping()
@@ -163,7 +165,9 @@ def test_prediction_intervals() -> None:
 
 
 def test_correlation() -> None:
-    c = correlate_responses({"a": [1, 2, 3, 4], "b": [4, 3, 2, 1], "c": [1, 3, 2, 4]}, ["a", "b", "c"])
+    c = correlate_responses(
+        {"a": [1, 2, 3, 4], "b": [4, 3, 2, 1], "c": [1, 3, 2, 4]}, ["a", "b", "c"]
+    )
     assert c.r("a", "b") == pytest.approx(-1.0)
     assert c.matrix.shape == (3, 3)
     with pytest.raises(DegenerateError, match="'b' is constant"):
