@@ -630,12 +630,11 @@ def _covariance(
     n_eff = (w > 0).sum(axis=1).astype(float)
     dof = np.maximum(n_eff - 5.0, 1.0)
     # Huber & Ronchetti (2009) Eq. (7.81): cov = s² n/(n-p) A⁻¹ B A⁻¹.
-    a_inv = np.full_like(a_mat, np.nan)
-    for k in range(len(p)):
-        try:
-            a_inv[k] = np.linalg.inv(a_mat[k]) if np.linalg.cond(a_mat[k]) < 1e14 else np.nan
-        except np.linalg.LinAlgError:
-            pass
+    # Batched inverse; a (numerically) singular A gives NaN standard errors, not noise.
+    a_inv = _inv(a_mat)
+    with np.errstate(all="ignore"):
+        check = np.abs(np.matmul(a_inv, a_mat) - np.eye(5)).max(axis=(1, 2))
+    a_inv[~(check < 1e-6)] = np.nan
     cov = np.matmul(np.matmul(a_inv, b_mat), a_inv)
     cov *= (scale**2 * n_eff / dof)[:, None, None]
     return cov, np.where(valid, e, np.nan), w
