@@ -13,7 +13,7 @@ import numpy as np
 import typer
 
 from honed._results import to_jsonable
-from honed.cli import probe_design
+from honed.cli import probe_design, probe_grid
 from honed.cli._common import JsonOption, ReportOption, emit, parse_vector, write_text_atomic
 from honed.errors import HonedWarning, InputError
 from honed.io.probe import (
@@ -316,3 +316,4 @@ def demo_sections(out_dir: Path) -> list[Section]:
 
 app.command("design")(probe_design.design)
 app.command("uncertainty")(probe_design.uncertainty)
+app.command("design-grid")(probe_grid.design_grid)
