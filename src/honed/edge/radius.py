@@ -1146,6 +1146,8 @@ def measure_edge_radii(
         As for :func:`measure_edge_radius`.
     chunk_size : int
         Profiles fitted together (memory ~ 100 bytes × chunk_size × points per profile).
+        Parallelism belongs to :mod:`honed.parallel`, which hands this function a block of
+        profiles per task (threads do not help: the small array operations hold the GIL).
 
     Returns
     -------
@@ -1174,14 +1176,13 @@ def measure_edge_radii(
         _check_profile(prof)
     if method == "segmented":
         return [_measure_segmented(p, residual=residual, rake_side=rake_side) for p in items]
-    out: list[EdgeRadius] = []
     size = max(int(chunk_size), 1)
-    for start in range(0, len(items), size):
-        chunk = items[start : start + size]
-        x, z, valid = _stack(chunk)
-        fit = _fit_global_batch(x, z, valid, residual)
-        s_ccw, s_cw, ff_cov, delta_r, _ = _form_factors(fit, x, z, valid, residual)
-        n_used, n_out, rms, n_arc = _point_stats(fit.p, x, z, fit.weights, fit.residuals)
+    chunks = [items[i : i + size] for i in range(0, len(items), size)]
+    fitted = [_fit_chunk(c, residual) for c in chunks]
+    out: list[EdgeRadius] = []
+    for chunk, (fit, ff, stats) in zip(chunks, fitted, strict=True):
+        s_ccw, s_cw, ff_cov, delta_r = ff
+        n_used, n_out, rms, n_arc = stats
         for i, prof in enumerate(chunk):
             if not fit.edge_ok[i] or fit.p[i, 4] > math.radians(175.0):
                 raise _no_edge(prof)
@@ -1205,6 +1206,21 @@ def measure_edge_radii(
                 )
             )
     return out
+
+
+def _fit_chunk(
+    chunk: Sequence[Profile], residual: str
+) -> tuple[
+    _BatchFit,
+    tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+]:
+    """The numerical part of :func:`measure_edge_radii` for one chunk (no warnings, no errors)."""
+    x, z, valid = _stack(chunk)
+    fit = _fit_global_batch(x, z, valid, residual)
+    s_ccw, s_cw, ff_cov, delta_r, _ = _form_factors(fit, x, z, valid, residual)
+    stats = _point_stats(fit.p, x, z, fit.weights, fit.residuals)
+    return fit, (s_ccw, s_cw, ff_cov, delta_r), stats
 
 
 def measure_edge_radius(
