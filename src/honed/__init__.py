@@ -13,6 +13,8 @@ from honed.doe import (
     optimize_desirability,
 )
 from honed.edge.forces import analyze_forces
+from honed.edge.profile import Profile, make_profile
+from honed.edge.radius import EdgeRadius, measure_edge_radii, measure_edge_radius
 from honed.edge.variability import analyze_nested_variance, fit_along_edge, fit_corner_model
 from honed.errors import DegenerateError, HonedError, HonedWarning, InputError
 from honed.geometry import (
@@ -32,11 +34,13 @@ __all__ = [
     "CircleFit",
     "DegenerateError",
     "DesirabilityGoal",
+    "EdgeRadius",
     "HonedError",
     "HonedWarning",
     "InputError",
     "LineFit",
     "PlaneFit",
+    "Profile",
     "ResponseSurfaceFit",
     "SphereFit",
     "__version__",
@@ -50,5 +54,8 @@ __all__ = [
     "fit_plane",
     "fit_response_surface",
     "fit_sphere",
+    "make_profile",
+    "measure_edge_radii",
+    "measure_edge_radius",
     "optimize_desirability",
 ]
