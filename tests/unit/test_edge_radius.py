@@ -72,8 +72,11 @@ def test_orthogonal_residuals_for_contours() -> None:
 @pytest.mark.parametrize("k", [0.6, 1.5, 2.0])
 def test_asymmetric_hone_form_factors(k: float) -> None:
     prof, truth = synthesize_edge_profile(radius_um=60.0, wedge_angle_deg=80.0, k_factor=k)
-    with pytest.warns(HonedWarning, match="asymmetric hone"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HonedWarning)
         est = measure_edge_radius(prof)
+    # (the circle stage also warns that it rejected the part of the hone a circle misses)
+    assert any("asymmetric hone" in str(w.message) for w in caught)
     np.testing.assert_allclose(est.k_factor, k, rtol=EDGE_FORM_FACTOR_RTOL)
     np.testing.assert_allclose(est.s_gamma_um, truth.s_gamma_um, rtol=EDGE_FORM_FACTOR_RTOL)
     np.testing.assert_allclose(est.s_alpha_um, truth.s_alpha_um, rtol=EDGE_FORM_FACTOR_RTOL)
