@@ -282,3 +282,24 @@ def test_false_minimum_regression() -> None:
         )
     est = _quiet(measure_edge_radius, prof)
     assert abs(est.radius_um - 10.0) < 4 * est.radius_stderr_um
+
+
+def test_form_factor_stderr_is_honest() -> None:
+    """K of an asymmetric hone: unbiased within 1 % and its stderr within ±25 % of the spread."""
+    gen = np.random.default_rng(4)
+    sims = [
+        synthesize_edge_profile(
+            radius_um=50.0,
+            wedge_angle_deg=80.0,
+            k_factor=1.5,
+            noise_um=0.1,
+            spike_fraction=0.02,
+            rng=gen,
+        )[0]
+        for _ in range(80)
+    ]
+    fits = _quiet(measure_edge_radii, sims)
+    k = np.array([f.k_factor for f in fits])
+    se = np.array([f.k_factor_stderr for f in fits])
+    assert abs(k.mean() - 1.5) < 0.01 * 1.5
+    assert 0.75 < se.mean() / k.std(ddof=1) < 1.25
