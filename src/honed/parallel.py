@@ -211,6 +211,25 @@ class Executor:
 
 
 @contextlib.contextmanager
+def _worker_environment() -> Iterator[None]:
+    """Spawn local workers without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``.
+
+    Dask sets it so that workers give memory back to the system; it also switches off glibc's
+    adaptive mmap threshold, so every numpy temporary above 128 kB is mmap'd and unmapped
+    again: the vectorized edge-radius fit ran at half speed on a worker (683 vs 1216 profiles/s
+    measured in one process with and without it).  One thread per worker (OMP, MKL, OpenBLAS)
+    is kept.
+    """
+    import dask
+
+    key = "distributed.nanny.pre-spawn-environ"
+    environ = dict(dask.config.get(key, default={}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with dask.config.set({key: environ}):
+        yield
+
+
+@contextlib.contextmanager
 def _main_script_hidden() -> Iterator[None]:
     """Start worker processes without re-running the main script in each of them.
 
@@ -282,7 +301,7 @@ def open_scheduler(scheduler: str | Executor | Any | None = None) -> Iterator[Ex
 
     if spec.kind == "local":
         try:
-            with _main_script_hidden():
+            with _worker_environment(), _main_script_hidden():
                 cluster = distributed.LocalCluster(
                     n_workers=spec.n_workers,
                     threads_per_worker=1,

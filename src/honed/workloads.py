@@ -32,7 +32,13 @@ from honed._results import Result
 from honed.errors import HonedError, HonedWarning, InputError
 from honed.parallel import map_items
 
-__all__ = ["EDGE_RADIUS_FIELDS", "DesignGrid", "edge_radius_records", "sweep_design_grid"]
+__all__ = [
+    "EDGE_RADIUS_FIELDS",
+    "FIT_GROUP",
+    "DesignGrid",
+    "edge_radius_records",
+    "sweep_design_grid",
+]
 
 #: Per-file fields of ``honed edge radius`` (DESIGN.md "JSON keys"), in CSV column order.
 EDGE_RADIUS_FIELDS = (
@@ -132,6 +138,12 @@ def _radius_record(name: str, result: Any) -> dict[str, Any]:
     return record
 
 
+#: Files fitted together in one vectorized fit.  The fit's form factors depend slightly on
+#: which profiles share it, so the groups are a fixed grid over the file list (see
+#: :func:`honed.cli._batch.run_file_batch`).
+FIT_GROUP = 64
+
+
 def edge_radius_records(
     paths: Sequence[Path],
     *,
@@ -140,16 +152,43 @@ def edge_radius_records(
     residual: str = "vertical",
     rake_side: str = "left",
     positions_um: Sequence[float] = (0.0,),
+    group_size: int = FIT_GROUP,
 ) -> list[Any]:
     """Read and measure a batch of profile files; per file a record, a list or an exception.
 
     A profile file gives one record (the ``honed edge radius`` JSON object: ``file`` and the
     DESIGN.md keys); an areal scan gives a list, one record per position along the edge
     (``file`` is ``PATH@POSum``); a file that cannot be read or measured gives its exception.
-    The readable profiles are fitted together (:func:`honed.edge.radius.measure_edge_radii`,
-    vectorized); when that fails because one profile has no edge, the batch is refitted file
-    by file so only the bad file fails.  Warnings go into each record's ``warnings``.
+    Each consecutive group of ``group_size`` files is fitted together
+    (:func:`honed.edge.radius.measure_edge_radii`, vectorized); when that fails because one
+    profile has no edge, the group is refitted file by file so only the bad file fails.
+    Warnings go into each record's ``warnings``.
     """
+    size = max(1, int(group_size))
+    out: list[Any] = []
+    for start in range(0, len(paths), size):
+        out.extend(
+            _records_group(
+                paths[start : start + size],
+                units=units,
+                method=method,
+                residual=residual,
+                rake_side=rake_side,
+                positions_um=positions_um,
+            )
+        )
+    return out
+
+
+def _records_group(
+    paths: Sequence[Path],
+    *,
+    units: str,
+    method: str,
+    residual: str,
+    rake_side: str,
+    positions_um: Sequence[float],
+) -> list[Any]:
     from honed.edge.radius import measure_edge_radii
 
     out: list[Any] = [None] * len(paths)

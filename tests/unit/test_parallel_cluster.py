@@ -240,3 +240,19 @@ def test_a_script_without_main_guard_can_start_a_local_cluster(tmp_path: Path) -
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines() == ["script body __main__", "equal True"]
+
+
+def test_tasks_of_several_fit_groups_give_the_in_process_results(
+    address: str, tmp_path: Path
+) -> None:
+    from honed.cli._batch import run_file_batch
+    from honed.workloads import FIT_GROUP, edge_radius_records
+    from tests.unit.test_cli_batch import write_profiles
+
+    paths = write_profiles(tmp_path, [15.0 + (i % 40) for i in range(2 * FIT_GROUP + 3)])
+    here = run_file_batch(partial(edge_radius_records), paths)  # one group per task
+    there = run_file_batch(
+        partial(edge_radius_records), paths, scheduler=address, batch_size=2 * FIT_GROUP
+    )
+    assert len(here.records) == len(paths)
+    assert there.records == here.records

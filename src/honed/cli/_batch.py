@@ -12,6 +12,7 @@ recorded with its name and message; the rest of the batch completes.
 from __future__ import annotations
 
 import glob
+import math
 import os
 import re
 import sys
@@ -22,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from honed.errors import InputError
-from honed.parallel import ItemFailure, iter_items
-from honed.workloads import EDGE_RADIUS_FIELDS, edge_radius_records
+from honed.parallel import ItemFailure, iter_items, open_scheduler
+from honed.workloads import EDGE_RADIUS_FIELDS, FIT_GROUP, edge_radius_records
 
 __all__ = [
     "EDGE_RADIUS_FIELDS",
@@ -38,8 +39,6 @@ __all__ = [
 PROFILE_SUFFIXES = (".csv", ".x3p")
 _GLOB_CHARS = set("*?[")
 _AT_POSITION = re.compile(r"@[-+0-9.eE]+um$")
-#: Files per task and per vectorized fit (see run_file_batch).
-FILES_PER_TASK = 64
 
 
 def expand_inputs(
@@ -140,7 +139,7 @@ def run_file_batch(
     out: Path | None = None,
     columns: Sequence[str] = EDGE_RADIUS_FIELDS,
     scheduler: Any = None,
-    batch_size: int = FILES_PER_TASK,
+    batch_size: int | None = None,
     progress: Callable[[int], None] | None = None,
     resume: bool = True,
 ) -> BatchSummary:
@@ -158,10 +157,12 @@ def run_file_batch(
         CSV columns after ``file`` (``error`` is added).
     scheduler : str or None
         ``None`` in process, ``local[:N]`` or ``tcp://HOST:PORT`` on Dask.
-    batch_size : int
-        Files per task and per vectorized fit, the same in process and on Dask: the batched
-        fit's last digits may depend on which profiles are fitted together, so a fixed grid
-        keeps the results identical whatever the scheduler.
+    batch_size : int, optional
+        Files per task.  By default a multiple of :data:`honed.workloads.FIT_GROUP` (64, the
+        files fitted together): one group per task in process (results stream group by
+        group), up to 16 groups per task on Dask (about four tasks per worker, so the
+        scheduling cost per task stays small).  Tasks start on the group grid, so the fitted
+        groups -- and the results -- are the same whatever the scheduler.
     progress : callable, optional
         Advance callback (files finished).
     resume : bool
@@ -187,26 +188,34 @@ def run_file_batch(
         found: dict[int, Any] = {}
         if progress is not None and summary.skipped:
             progress(summary.skipped)
-        for index, value in iter_items(
-            func,
-            todo,
-            scheduler=scheduler,
-            on_error="record",
-            batch_size=batch_size,
-            batched=True,
-            progress=progress,
-        ):
-            if isinstance(value, ItemFailure):
-                record: dict[str, Any] = {"file": str(value.item), "error": value.error}
-                summary.failures.append(value)
-                if stream is not None:
-                    stream.write(record)
-                continue
-            summary.computed += 1
-            found[index] = value
-            for record in value if isinstance(value, list) else [value]:
-                if stream is not None:
-                    stream.write(record)
+        with open_scheduler(scheduler) as executor:
+            size = batch_size
+            if size is None:
+                groups = 1
+                if executor.is_dask:
+                    per_worker = math.ceil(len(todo) / (4 * executor.slots * FIT_GROUP))
+                    groups = min(16, max(1, per_worker))
+                size = groups * FIT_GROUP
+            for index, value in iter_items(
+                func,
+                todo,
+                scheduler=executor,
+                on_error="record",
+                batch_size=size,
+                batched=True,
+                progress=progress,
+            ):
+                if isinstance(value, ItemFailure):
+                    record: dict[str, Any] = {"file": str(value.item), "error": value.error}
+                    summary.failures.append(value)
+                    if stream is not None:
+                        stream.write(record)
+                    continue
+                summary.computed += 1
+                found[index] = value
+                for record in value if isinstance(value, list) else [value]:
+                    if stream is not None:
+                        stream.write(record)
         summary.records = [
             r
             for i in sorted(found)
