@@ -87,9 +87,23 @@ def test_cluster_progress_counts_every_item(address: str) -> None:
     assert sum(done) == 5000
 
 
+def _environment(name: str) -> str | None:
+    return os.environ.get(name)
+
+
 def test_local_scheduler_starts_and_stops_its_own_cluster() -> None:
+    from honed.parallel import open_scheduler
+
     local = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9))
-    remote = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9, scheduler="local:1"))
+    with open_scheduler("local:1") as executor:
+        assert executor.is_dask and executor.slots == 1
+        remote = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9, scheduler=executor))
+        # Dask's MALLOC_TRIM_THRESHOLD_ halves numpy-heavy work; one BLAS thread per worker
+        env = map_items(_environment, ["MALLOC_TRIM_THRESHOLD_", "OPENBLAS_NUM_THREADS"],
+                        scheduler=executor)  # fmt: skip
+        assert env == [os.environ.get("MALLOC_TRIM_THRESHOLD_"), "1"]
+        client = executor._client
+    assert client.status == "closed"
     for a, b in zip(local, remote, strict=True):
         assert a.tobytes() == b.tobytes()
 
