@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from honed.errors import InputError
+from honed.parallel import open_scheduler
 
 __all__ = ["RobustnessReport", "parse_setting_sd", "robustness_for_spec"]
 
@@ -100,19 +101,20 @@ def robustness_for_spec(
     if not responses:
         raise InputError("the spec has no response with a goal; robustness needs at least one")
     points = [optimum.factors] + [a.factors for a in optimum.alternatives][: MAX_POINTS - 1]
-    results = [
-        evaluate_robustness(
-            responses,
-            point,
-            setting_sd=setting_sd,
-            coefficient_uncertainty=coefficient_uncertainty,
-            trials=trials,
-            seed=seed,
-            scheduler=scheduler,
-            progress=progress,
-        )
-        for point in points
-    ]
+    with open_scheduler(scheduler) as executor:  # one cluster for every point
+        results = [
+            evaluate_robustness(
+                responses,
+                point,
+                setting_sd=setting_sd,
+                coefficient_uncertainty=coefficient_uncertainty,
+                trials=trials,
+                seed=seed,
+                scheduler=executor,
+                progress=progress,
+            )
+            for point in points
+        ]
     best = max(range(len(results)), key=lambda i: results[i].mean_overall)
     rows = []
     lines = [
