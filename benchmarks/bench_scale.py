@@ -22,7 +22,6 @@ rounds interleave the three ways, so load from other processes hits them alike.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import tempfile
 import time
@@ -133,47 +132,47 @@ def main() -> None:
     edge: dict[str | None, float] = {}
     startup: dict[str, float] = {}
     reference_mc = reference_edge = None
-    with contextlib.ExitStack() as stack:
-        executors: dict[str | None, Any] = {}
+    # Rounds interleave the three ways, so a load change on the shared machine hits all; each
+    # cluster lives only for its own runs (an idle cluster's threads in this process would
+    # slow the in-process runs: their event loops take the GIL).
+    rounds = max(REPEATS, EDGE_REPEATS)
+    for round_ in range(rounds):
         for scheduler in SCHEDULERS:
             start = time.perf_counter()
-            executors[scheduler] = stack.enter_context(open_scheduler(scheduler))
-            if scheduler is not None:
-                startup[scheduler] = time.perf_counter() - start
-                # warm the workers (imports) before timing
-                run_monte_carlo(plan, trials=20_000, seed=0, scheduler=executors[scheduler])
-                run_file_batch(
-                    partial(edge_radius_records), files[:8], scheduler=executors[scheduler]
-                )
-        # rounds interleave the schedulers, so a load change on the shared machine hits all
-        for _ in range(REPEATS):
-            for scheduler, executor in executors.items():
-                seconds, result = _timed(
-                    lambda ex=executor: run_monte_carlo(plan, trials=TRIALS, seed=3, scheduler=ex)
-                )
-                mc[scheduler] = min(mc.get(scheduler, np.inf), seconds)
-                if reference_mc is None:
-                    reference_mc = result.samples
-                elif result.samples.tobytes() != reference_mc.tobytes():
-                    raise AssertionError(f"probe Monte Carlo differs on {scheduler}")
-        for _ in range(EDGE_REPEATS):
-            for scheduler, executor in executors.items():
-                seconds, summary = _timed(
-                    lambda ex=executor: run_file_batch(
-                        partial(edge_radius_records), files, scheduler=ex
+            with open_scheduler(scheduler) as executor:
+                if scheduler is not None:
+                    startup[scheduler] = min(
+                        startup.get(scheduler, np.inf), time.perf_counter() - start
                     )
-                )
-                edge[scheduler] = min(edge.get(scheduler, np.inf), seconds)
-                if summary.failures:
-                    raise AssertionError(f"edge batch failed: {summary.failures[0]}")
-                if reference_edge is None:
-                    reference_edge = summary.records
-                else:
-                    differ = _differences(reference_edge, summary.records)
-                    if differ:  # the code changed under the run, or a real bug: say so loudly
-                        print(
-                            f"WARNING: edge batch on {scheduler} differs from in process: {differ}"
+                    # warm the workers (imports) before timing
+                    run_monte_carlo(plan, trials=20_000, seed=0, scheduler=executor)
+                    run_file_batch(partial(edge_radius_records), files[:8], scheduler=executor)
+                if round_ < REPEATS:
+                    seconds, result = _timed(
+                        lambda ex=executor: run_monte_carlo(
+                            plan, trials=TRIALS, seed=3, scheduler=ex
                         )
+                    )
+                    mc[scheduler] = min(mc.get(scheduler, np.inf), seconds)
+                    if reference_mc is None:
+                        reference_mc = result.samples
+                    elif result.samples.tobytes() != reference_mc.tobytes():
+                        raise AssertionError(f"probe Monte Carlo differs on {scheduler}")
+                if round_ < EDGE_REPEATS:
+                    seconds, summary = _timed(
+                        lambda ex=executor: run_file_batch(
+                            partial(edge_radius_records), files, scheduler=ex
+                        )
+                    )
+                    edge[scheduler] = min(edge.get(scheduler, np.inf), seconds)
+                    if summary.failures:
+                        raise AssertionError(f"edge batch failed: {summary.failures[0]}")
+                    if reference_edge is None:
+                        reference_edge = summary.records
+                    else:
+                        differ = _differences(reference_edge, summary.records)
+                        if differ:  # the code changed under the run, or a real bug: say so
+                            print(f"WARNING: edge batch on {scheduler} differs: {differ}")
 
     print("Batch workloads: items/s in process and on a local Dask cluster (same seed, same")
     print("results bit for bit; overhead = local:1 vs in process; speed-up = local:2 vs local:1)")
@@ -202,6 +201,38 @@ def main() -> None:
           f"{'met' if best_edge >= 1000 else 'NOT met'}")  # fmt: skip
     print(f"target Dask overhead < 20 % at {PROFILES} profiles: {overhead:+.1%} -> "
           f"{'met' if overhead < 0.20 else 'NOT met'}")  # fmt: skip
+    _edge_peers(files, edge)
+
+
+def _naive_file(path: Path) -> float:
+    """What a plain script does: the checked reader and one fit per file."""
+    from honed.edge.radius import measure_edge_radius
+    from honed.io.profiles import read_profile_file
+
+    return float(measure_edge_radius(read_profile_file(path)).radius_um)
+
+
+def _edge_peers(files: list[Path], edge: dict[str | None, float]) -> None:
+    """The edge batch against a naive loop and the standard library's process pool."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    n_naive = min(len(files), 500)
+    naive_s, _ = _timed(lambda: [_naive_file(p) for p in files[:n_naive]])
+    groups = [files[i : i + 64] for i in range(0, len(files), 64)]
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        list(pool.map(edge_radius_records, groups[:2]))  # start and warm the processes
+        pool_s, _ = _timed(lambda: list(pool.map(edge_radius_records, groups)))
+    naive = n_naive / naive_s
+    rows = [
+        (f"naive loop: read_profile_file + measure_edge_radius ({n_naive} files)", naive),
+        ("peer: concurrent.futures.ProcessPoolExecutor(2), same 64-file groups", len(files) / pool_s),
+        ("honed in process", len(files) / edge[None]),
+        ("honed --scheduler local:2", len(files) / edge["local:2"]),
+    ]  # fmt: skip
+    print()
+    print(f"Edge batch of {len(files):,} CSV profiles, files/s (ratio vs the naive loop):")
+    for name, rate in rows:
+        print(f"  {name:<72} {rate:>8,.0f}  {rate / naive:>5.1f}x")
 
 
 if __name__ == "__main__":
