@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -60,7 +62,51 @@ def test_areal_x3p_gives_cross_sections(tmp_path: Path) -> None:
     assert all(abs(c.x[np.nanargmax(c.z)]) <= 1.0 for c in cuts)
 
 
-def test_backend_reports_unreadable_files(tmp_path: Path) -> None:
+class _FakeTopography:
+    """The part of SurfaceTopography's topography interface that honed.io.formats uses."""
+
+    def __init__(self, heights: np.ndarray, sizes: tuple[float, ...], unit: str) -> None:
+        self._heights = heights
+        self.physical_sizes = sizes
+        self.unit = unit
+        self.dim = heights.ndim
+
+    def heights(self) -> np.ndarray:
+        return self._heights
+
+    def positions(self) -> np.ndarray:
+        n = self._heights.shape[0]
+        return np.arange(n) * self.physical_sizes[0] / n
+
+
+def _install_fake_backend(monkeypatch: pytest.MonkeyPatch, files: dict[str, object]) -> None:
+    """Stand in for the optional SurfaceTopography package (extra ``formats``).
+
+    The backend is optional and not part of the test environment (its dependency graph pulls in
+    an LGPL package); these tests pin down honed's adapter: units, axis order, line vs areal
+    scans and error wrapping.
+    """
+
+    class _Reader:
+        def __init__(self, topo: object) -> None:
+            self._topo = topo
+
+        def topography(self) -> object:
+            return self._topo
+
+    def open_topography(name: str) -> _Reader:
+        topo = files.get(Path(name).name)
+        if topo is None:
+            raise ValueError("no reader recognises this file")
+        return _Reader(topo)
+
+    module = types.ModuleType("SurfaceTopography")
+    module.open_topography = open_topography  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "SurfaceTopography", module)
+
+
+def test_backend_reports_unreadable_files(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _install_fake_backend(monkeypatch, {})
     path = tmp_path / "scan.opd"
     path.write_bytes(b"not an OPD file at all")
     with pytest.raises(InputError, match="could not be read as an instrument file"):
@@ -69,23 +115,49 @@ def test_backend_reports_unreadable_files(tmp_path: Path) -> None:
         read_with_backend(path)
 
 
+def test_backend_missing_says_how_to_install(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "SurfaceTopography", None)  # import raises ImportError
+    path = tmp_path / "scan.datx"
+    path.write_bytes(b"x")
+    with pytest.raises(
+        InputError, match=r"needs the optional SurfaceTopography package; .*honed\[formats\]"
+    ):
+        read_with_backend(path)
+
+
+def test_backend_unknown_unit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _install_fake_backend(monkeypatch, {"s.sur": _FakeTopography(np.zeros(5), (1.0,), "furlong")})
+    (tmp_path / "s.sur").write_bytes(b"x")
+    with pytest.raises(InputError, match="uses the length unit 'furlong'"):
+        read_with_backend(tmp_path / "s.sur")
+
+
 def test_missing_instrument_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="does not exist"):
         read_profile_file(tmp_path / "none.opd")
 
 
-def test_backend_reads_areal_and_line_scans(tmp_path: Path) -> None:
-    """A real instrument-format round trip through SurfaceTopography (NetCDF container)."""
-    from SurfaceTopography import Topography, UniformLineScan
-
-    h = np.arange(48.0).reshape(8, 6) * 1e-7  # heights[ix, iy] in m
-    Topography(h, (4e-6, 3e-6), unit="m").to_netcdf(str(tmp_path / "a.nc"))
-    surf = read_profile_file(tmp_path / "a.nc")
+def test_backend_reads_areal_and_line_scans(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    h = np.arange(48.0).reshape(8, 6) * 1e-7  # heights[ix, iy] in m, SurfaceTopography's order
+    line = np.arange(10.0) * 1e-6
+    _install_fake_backend(
+        monkeypatch,
+        {
+            "a.al3d": _FakeTopography(h, (4e-6, 3e-6), "m"),
+            "l.opd": _FakeTopography(line, (9e-6,), "m"),
+        },
+    )
+    for name in ("a.al3d", "l.opd"):
+        (tmp_path / name).write_bytes(b"x")
+    surf = read_profile_file(tmp_path / "a.al3d")
     assert isinstance(surf, Surface) and surf.shape == (6, 8)
     np.testing.assert_allclose([surf.dx_um, surf.dy_um], [0.5, 0.5], rtol=1e-6)
     np.testing.assert_allclose(surf.heights[1, 2], h[2, 1] * 1e6, rtol=1e-6)
-    UniformLineScan(np.arange(10.0) * 1e-6, 9e-6, unit="m").to_netcdf(str(tmp_path / "l.nc"))
-    line = read_profile_file(tmp_path / "l.nc")
-    assert isinstance(line, Profile)
-    np.testing.assert_allclose(line.x[:3], [0.0, 0.9, 1.8], rtol=1e-6)
-    np.testing.assert_allclose(line.z[:3], [0.0, 1.0, 2.0], rtol=1e-6)
+    prof = read_profile_file(tmp_path / "l.opd")
+    assert isinstance(prof, Profile)
+    np.testing.assert_allclose(prof.x[:3], [0.0, 0.9, 1.8], rtol=1e-6)
+    np.testing.assert_allclose(prof.z[:3], [0.0, 1.0, 2.0], rtol=1e-6)
