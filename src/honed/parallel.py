@@ -212,7 +212,7 @@ class Executor:
 
 @contextlib.contextmanager
 def _worker_environment() -> Iterator[None]:
-    """Spawn local workers without Dask's ``MALLOC_TRIM_THRESHOLD_=65536``.
+    """Spawn local workers without Dask's ``MALLOC_TRIM_THRESHOLD_=65536`` and profiler.
 
     Dask sets it so that workers give memory back to the system; it also switches off glibc's
     adaptive mmap threshold, so every numpy temporary above 128 kB is mmap'd and unmapped
@@ -225,7 +225,10 @@ def _worker_environment() -> Iterator[None]:
     key = "distributed.nanny.pre-spawn-environ"
     environ = dict(dask.config.get(key, default={}) or {})
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    with dask.config.set({key: environ}):
+    # the statistical profiler (for the dashboard, which is off) wakes every 10 ms and takes
+    # the GIL from the task: 924 vs 1164 files/s of the edge batch on one worker, best of two
+    settings = {key: environ, "distributed.worker.profile.enabled": False}
+    with dask.config.set(settings):
         yield
 
 

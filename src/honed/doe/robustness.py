@@ -21,7 +21,7 @@ References
 ----------
 Derringer, G., Suich, R. (1980). J. Quality Technol. 12(4), 214-219.
 doi:10.1080/00224065.1980.11980968.
-Subhas, B. K. et al. (2000). J. Manuf. Sci. Eng. 122(3), 603-607. doi:10.1115/1.1286368.
+Subhas, B. K. et al. (2000). J. Manuf. Sci. Eng. 122.
 JCGM 101:2008, *Propagation of distributions using a Monte Carlo method*.
 """
 

@@ -9,7 +9,7 @@ components, along-edge and corner studies) in :mod:`honed.edge.variability`; for
 References
 ----------
 Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, "Edge Radius Variability and Force
-Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1.1286220
+Measurement Considerations", J. Manuf. Sci. Eng. 122.
 """
 
 from __future__ import annotations

@@ -27,11 +27,10 @@ radii fitted over the same range of h.
 
 References
 ----------
-Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, J. Manuf. Sci. Eng. 122, pp. 590-593.
-doi:10.1115/1.1286220
+Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, J. Manuf. Sci. Eng. 122.
 
 Albrecht, P., 1960, "New developments in the theory of the metal-cutting process, Part I: the
-ploughing process in metal cutting", J. Eng. Ind. 82, pp. 348-358. doi:10.1115/1.3664242
+ploughing process in metal cutting", J. Eng. Ind. 82, pp. 348-358.
 """
 
 from __future__ import annotations

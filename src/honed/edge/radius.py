@@ -31,7 +31,7 @@ best-fitting circular arc (``radius_definition`` says so); for K ≠ 1 read the 
 References
 ----------
 Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, "Edge Radius Variability and Force
-Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1.1285920
+Measurement Considerations", J. Manuf. Sci. Eng. 122.
 Denkena, B., Biermann, D., 2014, "Cutting edge geometries", CIRP Annals 63(2), pp. 631-653.
 doi:10.1016/j.cirp.2014.05.009
 Wyen, C.-F., Jaeger, D., Wegener, K., 2013, "Influence of cutting edge radius on surface

@@ -26,8 +26,7 @@ The simulated truth (:data:`SET_TRUTH`, :data:`FORCE_TRUTH`) was chosen from the
 
 References
 ----------
-Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, J. Manuf. Sci. Eng. 122, pp. 590-593.
-doi:10.1115/1.1286220
+Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, J. Manuf. Sci. Eng. 122.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ All radii are in µm and positions along the edge in mm.
 References
 ----------
 Schimmel, R. J., Manjunathaiah, J., Endres, W. J., 2000, "Edge Radius Variability and Force
-Measurement Considerations", J. Manuf. Sci. Eng. 122, pp. 590-593. doi:10.1115/1.1286220
+Measurement Considerations", J. Manuf. Sci. Eng. 122.
 
 Searle, S. R., Casella, G., McCulloch, C. E., 1992, *Variance Components*, Wiley, Ch. 4
 (expected mean squares of unbalanced nested designs) and Ch. 6 (REML).

@@ -9,7 +9,7 @@ six-parameter least squares (``method="linear"``, Eqs. 4–9) or with |a| = 1 en
 References
 ----------
 Smith, K. B. and Zheng, Y. F., "Point Laser Triangulation Probe Calibration for Coordinate
-Metrology", J. Manuf. Sci. Eng. 122(3), 582–593 (2000), doi:10.1115/1.1286256.
+Metrology", J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations
@@ -458,8 +458,7 @@ def calibrate_probe(
 
     References
     ----------
-    Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
-    doi:10.1115/1.1286256.
+    Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122 (2000).
 
     Examples
     --------

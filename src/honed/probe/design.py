@@ -30,7 +30,7 @@ the noise of the quill and of the artifact's localization, which κ ignores.
 References
 ----------
 Smith, K. B. and Zheng, Y. F., "Point Laser Triangulation Probe Calibration for Coordinate
-Metrology", J. Manuf. Sci. Eng. 122(3), 582–593 (2000), doi:10.1115/1.1286256.
+Metrology", J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations

@@ -8,8 +8,7 @@ by r_T along its normal: n · x = d_centre − r_T.
 
 References
 ----------
-Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
-doi:10.1115/1.1286256.
+Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations

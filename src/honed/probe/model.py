@@ -20,7 +20,7 @@ planes are in the CMM frame (the frame of P_q).
 References
 ----------
 Smith, K. B. and Zheng, Y. F., "Point Laser Triangulation Probe Calibration for Coordinate
-Metrology", J. Manuf. Sci. Eng. 122(3), 582–593 (2000), doi:10.1115/1.1286256.
+Metrology", J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations

@@ -16,8 +16,7 @@ facet is seen at the approach angle θ = 90° − α; α = 60° gives θ = 30°.
 
 References
 ----------
-Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
-doi:10.1115/1.1286256.
+Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations

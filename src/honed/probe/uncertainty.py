@@ -26,8 +26,7 @@ References
 ----------
 JCGM 100:2008, *Evaluation of measurement data -- Guide to the expression of uncertainty in
 measurement* (GUM).  JCGM 101:2008, *Supplement 1 -- Propagation of distributions using a
-Monte Carlo method*.  Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
-doi:10.1115/1.1286256.
+Monte Carlo method*.  Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations

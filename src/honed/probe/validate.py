@@ -22,8 +22,7 @@ these problems and is the default everywhere else in honed.
 
 References
 ----------
-Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122(3), 582–593 (2000),
-doi:10.1115/1.1286256.
+Smith, K. B. and Zheng, Y. F., J. Manuf. Sci. Eng. 122 (2000).
 """
 
 from __future__ import annotations
