@@ -88,6 +88,10 @@ def test_cluster_progress_counts_every_item(address: str) -> None:
 
 
 def _environment(name: str) -> str | None:
+    if name == "profiler":
+        import dask
+
+        return str(dask.config.get("distributed.worker.profile.enabled"))
     return os.environ.get(name)
 
 
@@ -99,9 +103,10 @@ def test_local_scheduler_starts_and_stops_its_own_cluster() -> None:
         assert executor.is_dask and executor.slots == 1
         remote = stack_chunks(map_chunks(_draw, 3000, block_size=700, seed=9, scheduler=executor))
         # Dask's MALLOC_TRIM_THRESHOLD_ halves numpy-heavy work; one BLAS thread per worker
-        env = map_items(_environment, ["MALLOC_TRIM_THRESHOLD_", "OPENBLAS_NUM_THREADS"],
+        # and the statistical profiler (it takes the GIL every 10 ms) is off
+        env = map_items(_environment, ["MALLOC_TRIM_THRESHOLD_", "OPENBLAS_NUM_THREADS", "profiler"],
                         scheduler=executor)  # fmt: skip
-        assert env == [os.environ.get("MALLOC_TRIM_THRESHOLD_"), "1"]
+        assert env == [os.environ.get("MALLOC_TRIM_THRESHOLD_"), "1", "False"]
         client = executor._client
     assert client.status == "closed"
     for a, b in zip(local, remote, strict=True):
