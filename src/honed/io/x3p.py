@@ -26,7 +26,6 @@ from __future__ import annotations
 import hashlib
 import io
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
@@ -39,6 +38,7 @@ from numpy.typing import NDArray
 
 from honed.edge.profile import Profile, Surface
 from honed.errors import InputError
+from honed.io.atomic import open_atomic
 
 __all__ = ["X3P_DATA_TYPES", "read_profile", "read_x3p", "write_x3p"]
 
@@ -481,20 +481,13 @@ def write_x3p(
         "</p:ISO5436_2>\n"
     ).encode()
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    try:
-        buffer = io.BytesIO()
-        with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("main.xml", main)
-            archive.writestr("md5checksum.hex", f"{_md5(main)} *main.xml\n")
-            archive.writestr("bindata/data.bin", raw)
-            if valid_bits is not None:
-                archive.writestr("bindata/valid.bin", valid_bits)
-        Path(tmp).write_bytes(buffer.getvalue())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("main.xml", main)
+        archive.writestr("md5checksum.hex", f"{_md5(main)} *main.xml\n")
+        archive.writestr("bindata/data.bin", raw)
+        if valid_bits is not None:
+            archive.writestr("bindata/valid.bin", valid_bits)
+    with open_atomic(target, "wb") as handle:
+        handle.write(buffer.getvalue())
     return target
