@@ -6,6 +6,7 @@ import contextlib
 import json
 import os
 import sys
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +15,7 @@ from typing import Annotated, Any, TypeVar
 import typer
 
 from honed._results import to_jsonable
-from honed.errors import HonedError
+from honed.errors import HonedError, HonedWarning
 from honed.io.atomic import open_atomic
 from honed.report import Section, write_report
 
@@ -28,6 +29,7 @@ __all__ = [
     "fail_message",
     "parse_vector",
     "progress",
+    "relay_warnings",
     "progress_callback",
     "write_text_atomic",
 ]
@@ -125,47 +127,29 @@ def parse_vector(text: str, *, name: str, size: int = 3) -> tuple[float, ...]:
     return values
 
 
-def progress(
-    items: Iterable[T], *, total: int | None = None, description: str = "", quiet: bool = False
-) -> Iterator[T]:
-    """Yield ``items``, showing a rich progress bar on stderr when it is a terminal."""
-    if quiet or not sys.stderr.isatty():
-        yield from items
-        return
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
+@contextlib.contextmanager
+def relay_warnings(*, echo: bool = True) -> Iterator[list[str]]:
+    """Collect the core's HonedWarnings; print each as ``warning: ...`` on stderr when ``echo``.
 
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task(description, total=total)
-        for item in items:
-            yield item
-            bar.advance(task)
+    Yields the list the messages are collected in (for JSON results and text summaries, which
+    may list them already and pass ``echo=False``).  Other warnings pass through unchanged.
+    """
+    messages: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HonedWarning)
+        yield messages
+    for w in caught:
+        if issubclass(w.category, HonedWarning):
+            messages.append(str(w.message))
+            if echo:
+                typer.echo(f"warning: {w.message}", err=True)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 @contextlib.contextmanager
-def progress_callback(
-    *, total: int, description: str = "", quiet: bool = False
-) -> Iterator[Callable[[int], None]]:
-    """Yield an ``advance(n)`` callable driving a rich progress bar on stderr.
-
-    The bar is shown only when stderr is a terminal and ``quiet`` is false; otherwise the
-    callable does nothing.  Pass it as ``progress=`` to :mod:`honed.parallel` functions.
-    """
-    if quiet or not sys.stderr.isatty():
-        yield lambda n: None
-        return
+def _progress_bar(total: int | None, description: str) -> Iterator[Callable[[int], None]]:
+    """A transient rich progress bar on stderr; yields ``advance(n)``."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -184,3 +168,32 @@ def progress_callback(
     with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
         task = bar.add_task(description, total=total)
         yield lambda n: bar.advance(task, n)
+
+
+def progress(
+    items: Iterable[T], *, total: int | None = None, description: str = "", quiet: bool = False
+) -> Iterator[T]:
+    """Yield ``items``, showing a rich progress bar on stderr when it is a terminal."""
+    if quiet or not sys.stderr.isatty():
+        yield from items
+        return
+    with _progress_bar(total, description) as advance:
+        for item in items:
+            yield item
+            advance(1)
+
+
+@contextlib.contextmanager
+def progress_callback(
+    *, total: int, description: str = "", quiet: bool = False
+) -> Iterator[Callable[[int], None]]:
+    """Yield an ``advance(n)`` callable driving a rich progress bar on stderr.
+
+    The bar is shown only when stderr is a terminal and ``quiet`` is false; otherwise the
+    callable does nothing.  Pass it as ``progress=`` to :mod:`honed.parallel` functions.
+    """
+    if quiet or not sys.stderr.isatty():
+        yield lambda n: None
+        return
+    with _progress_bar(total, description) as advance:
+        yield advance

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import io
 import warnings
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -17,6 +16,7 @@ from honed.cli._common import (
     ReportOption,
     SchedulerOption,
     emit,
+    relay_warnings,
     write_text_atomic,
 )
 from honed.doe import paper
@@ -60,21 +60,6 @@ FactorOption = Annotated[
     ),
 ]
 DESIGN_KINDS = ("factorial", "central-composite", "box-behnken")
-
-
-@contextmanager
-def _relay_warnings(*, echo: bool = True) -> Iterator[list[str]]:
-    """Collect HonedWarnings; print them on stderr as ``warning: ...`` when ``echo`` (the text
-    summaries already list them)."""
-    messages: list[str] = []
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HonedWarning)
-        yield messages
-    for w in caught:
-        if issubclass(w.category, HonedWarning):
-            messages.append(str(w.message))
-            if echo:
-                typer.echo(f"warning: {w.message}", err=True)
 
 
 def parse_factors(specs: Sequence[str]) -> dict[str, tuple[float, float]]:
@@ -268,7 +253,7 @@ def fit_cmd(
         model if model in MODELS else [t.strip() for t in model.split(",") if t.strip()]
     )
     frame = read_doe_data(data, list(factors), [response])
-    with _relay_warnings(echo=json_output):
+    with relay_warnings(echo=json_output):
         fit = fit_response_surface(frame, factors, response, model=terms)
         if reduce is not None:
             fit = reduce_response_surface(
@@ -368,9 +353,9 @@ def optimize_cmd(
     quiet: QuietOption = False,
 ) -> None:
     """Maximize the composite desirability of the responses in SPEC.toml."""
-    with _relay_warnings():
+    with relay_warnings():
         spec = load_optimization_spec(spec_path)
-    with _relay_warnings(echo=json_output):
+    with relay_warnings(echo=json_output):
         opt = run_spec(spec)
     result, text = _optimum_json(opt), opt.summary()
     if robustness < 0 or robustness == 1:

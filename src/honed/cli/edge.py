@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,7 +12,7 @@ import typer
 
 from honed._validation import warn
 from honed.cli import edge_radius
-from honed.cli._common import JsonOption, ReportOption, emit
+from honed.cli._common import JsonOption, ReportOption, emit, relay_warnings
 from honed.edge.forces import analyze_forces
 from honed.edge.variability import (
     analyze_nested_variance,
@@ -49,19 +47,6 @@ class Analysis(StrEnum):
 class Replicate(StrEnum):
     scan = "scan"
     location = "location"
-
-
-@contextmanager
-def _warnings_to_stderr() -> Iterator[None]:
-    """Show the core's HonedWarnings as ``warning: ...`` lines on stderr."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HonedWarning)
-        yield
-    for w in caught:
-        if issubclass(w.category, HonedWarning):
-            typer.echo(f"warning: {w.message}", err=True)
-        else:  # pragma: no cover - foreign warnings pass through unchanged
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _choose(table: RadiiTable, analysis: str) -> str:
@@ -178,7 +163,7 @@ def variability(
     sets = [""] if table.set is None else list(dict.fromkeys(table.set.tolist()))
     nominals = _parse_nominal(nominal, sets)
     results: list[tuple[str, str, Any]] = []
-    with _warnings_to_stderr():
+    with relay_warnings():
         for name in sets:
             sub = table if table.set is None else table.select(np.asarray(table.set == name))
             try:
@@ -249,7 +234,7 @@ def forces(
 ) -> None:
     """Force lines per (material, radius) with bands, pooled F ~ h·r model and a prediction."""
     table = read_forces(forces_csv)
-    with _warnings_to_stderr():
+    with relay_warnings():
         try:
             res = analyze_forces(
                 table.material,

@@ -19,9 +19,11 @@ from honed.cli._common import (
     SchedulerOption,
     emit,
     progress,
+    relay_warnings,
 )
 from honed.edge.profile import Profile
 from honed.errors import HonedWarning, InputError
+from honed.workloads import EDGE_RADIUS_FIELDS
 
 __all__ = ["demo_sections", "radius", "radius_records"]
 
@@ -64,19 +66,7 @@ def _parse_positions(text: str) -> list[float]:
 
 def radius_records(files: list[str], results: list[Any]) -> list[dict[str, Any]]:
     """The DESIGN.md ``edge radius`` JSON objects, one per profile."""
-    keys = (
-        "radius_um",
-        "radius_stderr_um",
-        "wedge_angle_deg",
-        "delta_r_um",
-        "s_gamma_um",
-        "s_alpha_um",
-        "k_factor",
-        "fit_rms_um",
-        "n_points",
-        "converged",
-        "warnings",
-    )
+    keys = EDGE_RADIUS_FIELDS
     out = []
     for name, res in zip(files, results, strict=True):
         data = res.to_dict()
@@ -200,8 +190,7 @@ def radius(
             items.append(data)
     results: list[Any] = []
     chunks = [items[i : i + CHUNK] for i in range(0, len(items), CHUNK)]
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HonedWarning)
+    with relay_warnings():
         for chunk in progress(chunks, total=len(chunks), description="fitting", quiet=quiet):
             results.extend(
                 measure_edge_radii(
@@ -211,9 +200,6 @@ def radius(
                     rake_side=rake_side.value,
                 )
             )
-    for w in caught:
-        if issubclass(w.category, HonedWarning):
-            typer.echo(f"warning: {w.message}", err=True)
     records = radius_records(names, results)
     lines = [
         f"{'file':<40} {'r [µm]':>10} {'± [µm]':>8} {'β [°]':>7} {'K':>6} {'rms [µm]':>9}  conv",

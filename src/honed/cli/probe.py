@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import warnings
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -14,8 +12,15 @@ import typer
 
 from honed._results import to_jsonable
 from honed.cli import probe_design, probe_grid
-from honed.cli._common import JsonOption, ReportOption, emit, parse_vector, write_text_atomic
-from honed.errors import HonedWarning, InputError
+from honed.cli._common import (
+    JsonOption,
+    ReportOption,
+    emit,
+    parse_vector,
+    relay_warnings,
+    write_text_atomic,
+)
+from honed.errors import InputError
 from honed.io.probe import (
     check_same_facets,
     read_artifact,
@@ -46,21 +51,8 @@ app = typer.Typer(
 )
 
 
-@contextmanager
-def _warnings_to_stderr() -> Iterator[None]:
-    """Show the core's HonedWarnings as ``warning: ...`` lines on stderr."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HonedWarning)
-        yield
-    for w in caught:
-        if issubclass(w.category, HonedWarning):
-            typer.echo(f"warning: {w.message}", err=True)
-        else:  # pragma: no cover - foreign warnings pass through unchanged
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-
-
 def _quiet(fn: Callable[[], T]) -> T:
-    with _warnings_to_stderr():
+    with relay_warnings():
         return fn()
 
 
@@ -88,7 +80,7 @@ def localize(
     offset = parse_vector(tip_offset, name="--tip-offset")
     if not np.isfinite(tip_radius) or tip_radius < 0:
         raise InputError(f"--tip-radius must be a finite number >= 0 [mm]; got {tip_radius!r}")
-    with _warnings_to_stderr():
+    with relay_warnings():
         touch = read_touch_points(touch_file)
         loc = localize_artifact(touch, tip_radius=tip_radius, tip_offset=offset)
     if output is not None:
@@ -130,7 +122,7 @@ def calibrate(
     report: ReportOption = None,
 ) -> None:
     """Calibrate a PLT probe (t, a) from readings on a localized polyhedron."""
-    with _warnings_to_stderr():
+    with relay_warnings():
         measurements = read_measurements(measurements_file)
         artifact = read_artifact(artifact_file)
         check_same_facets(
@@ -173,7 +165,7 @@ def validate(
     report: ReportOption = None,
 ) -> None:
     """Compare PLT facet planes with touch-probe reference planes (Tables 2-4, Eqs. 20-28)."""
-    with _warnings_to_stderr():
+    with relay_warnings():
         cal = read_calibration(calibration_file)
         measurements = read_measurements(measurements_file)
         reference = read_artifact(reference_file)
@@ -306,7 +298,7 @@ def demo_sections(out_dir: Path) -> list[Section]:
         perf[name] = evaluate_angle_block(x, z)
     sections.append(report_probe.performance_section(perf))
     for name in ("plt-a", "plt-b"):
-        with _warnings_to_stderr():
+        with relay_warnings():
             exp = simulate_experiment(probe=name, seed=0)
         _write_experiment(folder / name, exp)
         sections.extend(report_probe.experiment_sections(exp, level=3))

@@ -17,6 +17,7 @@ from honed.cli._common import (
     SchedulerOption,
     emit,
     progress_callback,
+    relay_warnings,
 )
 from honed.errors import HonedWarning, InputError
 from honed.io.probe import check_same_facets, read_artifact, read_measurements
@@ -52,15 +53,8 @@ SWEEPS: dict[str, list[float]] = {
 
 def _quiet(fn: Callable[[], T]) -> T:
     """Run ``fn`` showing the core's HonedWarnings as ``warning: ...`` lines on stderr."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", HonedWarning)
-        value = fn()
-    for w in caught:
-        if issubclass(w.category, HonedWarning):
-            typer.echo(f"warning: {w.message}", err=True)
-        else:  # pragma: no cover - foreign warnings pass through unchanged
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return value
+    with relay_warnings():
+        return fn()
 
 
 def _report() -> Any:
