@@ -86,7 +86,8 @@ def test_slab_problem_is_narrow_and_has_local_traps() -> None:
 
 def test_slab_problem_global_optimum_matches_dense_grid() -> None:
     responses, goals = _slab_problem()
-    best = optimize_desirability(UNIT3, responses, goals, rng=3)
+    with pytest.warns(HonedWarning, match="feasible region"):
+        best = optimize_desirability(UNIT3, responses, goals, rng=3)
     # Exhaustive grid on the plane (d(plane) = 1 there) at 0.001 spacing, then refined.
     g = np.linspace(0, 1, 1001)
     x1, x2 = np.meshgrid(g, g, indexing="ij")
@@ -126,7 +127,8 @@ def test_island_problem_matches_dense_grid() -> None:
     responses, goals = _island_problem()
     x = sample_box(UNIT4, 200_000, rng=2)
     assert 0 < np.mean(_overall(responses, goals, x) > 0) < 1e-3
-    best = optimize_desirability(UNIT4, responses, goals, rng=5)
+    with pytest.warns(HonedWarning, match="feasible region"):
+        best = optimize_desirability(UNIT4, responses, goals, rng=5)
     # On the island the targets can be met exactly, so the optimum is the best d3 over
     # (x3, x4) with x1 = 0.62, x2 = 0.35 - 0.3 x3²: an exhaustive 1001² grid.
     g = np.linspace(0, 1, 1001)
@@ -203,9 +205,10 @@ def test_enumeration_equals_brute_force_and_lattice_search_is_consistent() -> No
 
 def test_seeds_agree_and_results_serialize() -> None:
     responses, goals = _slab_problem()
-    values = [optimize_desirability(UNIT3, responses, goals, rng=s).overall for s in range(4)]
+    with pytest.warns(HonedWarning, match="feasible region"):
+        values = [optimize_desirability(UNIT3, responses, goals, rng=s).overall for s in range(4)]
+        res = optimize_desirability(UNIT3, responses, goals, rng=0, n_alternatives=2)
     assert max(values) - min(values) < 1e-6
-    res = optimize_desirability(UNIT3, responses, goals, rng=0, n_alternatives=2)
     d = res.to_dict()
     assert set(d) >= {"factors", "responses", "desirability", "overall", "alternatives"}
     assert len(res.alternatives) <= 2
@@ -215,7 +218,8 @@ def test_seeds_agree_and_results_serialize() -> None:
 
 def test_profile_and_slice() -> None:
     responses, goals = _slab_problem()
-    best = optimize_desirability(UNIT3, responses, goals)
+    with pytest.warns(HonedWarning, match="feasible region"):
+        best = optimize_desirability(UNIT3, responses, goals)
     prof = profile_desirability(best.factors, UNIT3, responses, goals, count=201)
     assert prof.overall["x1"].max() == pytest.approx(best.overall, abs=0.02)
     sl = slice_desirability(best.factors, UNIT3, responses, goals, ("x1", "x2"), count=21)

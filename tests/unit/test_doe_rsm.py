@@ -139,7 +139,10 @@ def test_lenth_on_an_unreplicated_saturated_design() -> None:
     y = 10 + 3 * x[:, 0] + 2 * x[:, 1] * x[:, 2] + 0.05 * np.sin(np.arange(16))
     data = {k: design.natural[:, j] for j, k in enumerate("abcd")} | {"y": y}
     terms = [t for t in ("a b c d a:b a:c a:d b:c b:d c:d a:b:c a:b:d a:c:d b:c:d a:b:c:d").split()]
-    with pytest.warns(HonedWarning, match="saturated"):
+    with (
+        pytest.warns(HonedWarning, match="no replicated runs"),
+        pytest.warns(HonedWarning, match="saturated"),
+    ):
         fit = fit_response_surface(data, {k: (-1, 1) for k in "abcd"}, "y", model=terms)
     assert fit.df_residual == 0
     lenth = fit.lenth()

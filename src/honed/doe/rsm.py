@@ -477,7 +477,12 @@ def fit_response_surface(
     --------
     >>> data = {"a": [-1, 1, -1, 1, 0, 0], "b": [-1, -1, 1, 1, 0, 0],
     ...         "y": [1.0, 3.0, 2.0, 6.0, 3.1, 2.9]}
-    >>> fit = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y")
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:  # two centre runs: 1 pure-error df
+    ...     warnings.simplefilter("always")
+    ...     fit = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y")
+    >>> print(caught[0].message)
+    y: only 1 pure-error degrees of freedom, so F tests against pure error have little power ...
     >>> fit.coded
     {'Intercept': 3.0, 'a': 1.5, 'b': 1.0, 'a:b': 0.5}
     >>> fit.df_pure_error, fit.df_lack_of_fit
@@ -679,8 +684,12 @@ def reduce_response_surface(
     --------
     >>> data = {"a": [-1, 1, -1, 1, 0, 0, 0], "b": [-1, -1, 1, 1, 0, 0, 0],
     ...         "y": [1.0, 5.0, 1.2, 5.1, 3.0, 3.1, 2.9]}
-    >>> full = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y")
-    >>> reduce_response_surface(full).terms
+    >>> import warnings
+    >>> with warnings.catch_warnings():  # 2 pure-error df: the small-df warning is expected here
+    ...     warnings.simplefilter("ignore")
+    ...     full = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y")
+    ...     reduced = reduce_response_surface(full)
+    >>> reduced.terms
     ('Intercept', 'a')
     """
     if not 0.0 < float(alpha) < 1.0:
@@ -780,7 +789,10 @@ def predict_response(
     --------
     >>> data = {"a": [-1, 1, -1, 1, 0, 0], "b": [-1, -1, 1, 1, 0, 0],
     ...         "y": [1.0, 3.0, 2.0, 6.0, 3.1, 2.9]}
-    >>> fit = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y", model="linear")
+    >>> import warnings
+    >>> with warnings.catch_warnings():  # 1 pure-error df: the small-df warning is expected here
+    ...     warnings.simplefilter("ignore")
+    ...     fit = fit_response_surface(data, {"a": (-1, 1), "b": (-1, 1)}, "y", model="linear")
     >>> pred = predict_response(fit, [[0.0, 0.0]])
     >>> pred.mean
     array([3.])
