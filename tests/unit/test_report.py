@@ -91,3 +91,16 @@ def test_written_files_are_readable_by_others(tmp_path: Path) -> None:
     finally:
         os.umask(old)
     assert stat.S_IMODE(path.stat().st_mode) == 0o644
+
+
+def test_ids_are_unique_across_figures_and_references_resolve() -> None:
+    svgs = []
+    for k in (1, 2):
+        fig, ax = new_figure()
+        ax.plot([0, 1, 2], [0, k, 4], marker="o")
+        svgs.append(figure_to_svg(fig))
+    html = render_report("T", [Section("S", [Figure(svgs[0]), Figure(svgs[1])])])
+    ids = re.findall(r'\bid="([^"]+)"', html)
+    assert len(ids) == len(set(ids))
+    for ref in re.findall(r'href="#([^"]+)"', html) + re.findall(r"url\(#([^)]+)\)", html):
+        assert ref in ids

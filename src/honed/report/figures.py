@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import re
 from typing import Any
@@ -47,4 +48,17 @@ def figure_to_svg(fig: MplFigure) -> str:
     svg = svg[start:] if start >= 0 else svg
     # Fixed-size figures scale with the page: keep the viewBox, drop absolute sizes.
     svg = re.sub(r'(<svg[^>]*?) width="[^"]*" height="[^"]*"', r"\1", svg, count=1)
-    return svg
+    return _scope_ids(svg)
+
+
+def _scope_ids(svg: str) -> str:
+    """Prefix every id (and each reference to it) with a hash of the figure.
+
+    Matplotlib numbers its element ids per figure (``figure_1``, ``axes_1``, clip paths), so
+    several inline figures in one page would repeat them; the prefix makes them unique while
+    keeping the output deterministic.
+    """
+    prefix = "f" + hashlib.sha1(svg.encode("utf-8")).hexdigest()[:10] + "-"
+    svg = re.sub(r'\bid="([^"]+)"', lambda m: f'id="{prefix}{m.group(1)}"', svg)
+    svg = re.sub(r'(href)="#([^"]+)"', lambda m: f'{m.group(1)}="#{prefix}{m.group(2)}"', svg)
+    return re.sub(r"url\(#([^)]+)\)", lambda m: f"url(#{prefix}{m.group(1)})", svg)
