@@ -361,22 +361,23 @@ class ResponseSurfaceFit(Result):
         lines = [f"Response surface for {self.response}: {self.bookkeeping()}", ""]
         lines.append(
             f"{'term':<14}{'coded':>12}{'stderr':>11}{'natural':>13}{'SS':>12}"
-            f"{'F(pure)':>10}{'F(resid)':>10}{'p':>9}"
+            f"{'F(pure)':>10}{'F(resid)':>10}{'p(pure)':>9}"
         )
         for j, term in enumerate(self.terms):
             nat = self.natural.get(term, 0.0)
             lines.append(
                 f"{term:<14}{self.coef_coded[j]:>12.5g}{self.stderr[j]:>11.4g}{nat:>13.6g}"
-                f"{self.ss_term[j]:>12.5g}{self.F_pure_error[j]:>10.4g}"
-                f"{self.F_residual[j]:>10.4g}{p[j]:>9.3g}"
+                f"{_cell(self.ss_term[j], 12, '.5g')}{_cell(self.F_pure_error[j], 10, '.4g')}"
+                f"{_cell(self.F_residual[j], 10, '.4g')}{_cell(p[j], 9, '.3g')}"
             )
         lines.append("")
         lines.append(f"{'source':<14}{'SS':>13}{'df':>5}{'MS':>13}{'F':>10}{'p':>9}{'F crit':>9}")
         for source in ("model", "residual", "lack_of_fit", "pure_error", "total"):
             row = self.anova[source]
             lines.append(
-                f"{source:<14}{row['ss']:>13.6g}{row['df']:>5.0f}{row['ms']:>13.6g}"
-                f"{row['F']:>10.4g}{row['p']:>9.3g}{row['F_crit']:>9.4g}"
+                f"{source:<14}{row['ss']:>13.6g}{row['df']:>5.0f}{_cell(row['ms'], 13, '.6g')}"
+                f"{_cell(row['F'], 10, '.4g')}{_cell(row['p'], 9, '.3g')}"
+                f"{_cell(row['F_crit'], 9, '.4g')}"
             )
         lines.append("")
         lines.append(
@@ -390,6 +391,12 @@ class ResponseSurfaceFit(Result):
 
     def _extra_dict(self) -> dict[str, Any]:
         return {"coded": self.coded, "equation": self.equation(), "bookkeeping": self.bookkeeping()}
+
+
+def _cell(value: float, width: int, spec: str) -> str:
+    """A right-aligned table cell; not-applicable (NaN) entries print as a dash."""
+    text = "—" if not np.isfinite(value) else format(value, spec)
+    return f"{text:>{width}}"
 
 
 def _row(ss: float, df: int, error_ms: float, error_df: int, level: float) -> dict[str, float]:
