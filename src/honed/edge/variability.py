@@ -103,6 +103,14 @@ class AnovaRow(Result):
     expected_ms: str = ""
 
 
+def _find_row(rows: Sequence[AnovaRow], source: str) -> AnovaRow:
+    """The ANOVA row named ``source`` (KeyError if there is none)."""
+    for r in rows:
+        if r.source == source:
+            return r
+    raise KeyError(source)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VarianceComponent(Result):
     """A variance component [µm²] with its confidence interval.
@@ -194,10 +202,7 @@ class NestedAnova(Result):
 
     def row(self, source: str) -> AnovaRow:
         """Return the ANOVA row named ``source``."""
-        for r in self.rows:
-            if r.source == source:
-                return r
-        raise KeyError(source)
+        return _find_row(self.rows, source)
 
     def component(self, source: str, *, method: str = "reml") -> VarianceComponent:
         """Return the variance component ``source`` from ``"reml"`` or ``"anova"``."""
@@ -321,10 +326,7 @@ class CornerModel(Result):
 
     def row(self, source: str) -> AnovaRow:
         """Return the ANOVA row named ``source``."""
-        for r in self.rows:
-            if r.source == source:
-                return r
-        raise KeyError(source)
+        return _find_row(self.rows, source)
 
     def summary(self) -> str:
         """The GLM table as text."""
