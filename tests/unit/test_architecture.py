@@ -70,3 +70,29 @@ def test_rule_detects_a_violation(tmp_path: Path) -> None:
     sample = tmp_path / "bad.py"
     sample.write_text("import matplotlib.pyplot as plt\nfrom honed.io import read_table\n")
     assert _imports(sample) == ["matplotlib.pyplot", "honed.io"]
+
+
+def test_curated_api_resolves_lazily() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, honed\n"
+        "assert 'honed.doe' not in sys.modules and 'honed.edge' not in sys.modules\n"
+        "missing = [n for n in honed.__all__ if getattr(honed, n, None) is None]\n"
+        "assert not missing, missing\n"
+        "import honed.io.atomic\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"
+
+
+def test_io_atomic_does_not_load_pandas() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, honed.io.atomic\nprint('pandas' in sys.modules)\n"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.stdout.strip() == "False", done.stderr
