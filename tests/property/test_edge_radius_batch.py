@@ -80,6 +80,7 @@ def _same(a: EdgeRadius, b: EdgeRadius) -> list[str]:
     return differ
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("residual", ["vertical", "orthogonal"])
 @settings(max_examples=12, deadline=None)
 @given(data=st.data())

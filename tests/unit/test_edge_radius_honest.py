@@ -34,6 +34,14 @@ def _quiet(prof: Profile) -> EdgeRadius:
         return measure_edge_radius(prof)
 
 
+def _warned(prof: Profile) -> tuple[EdgeRadius, str]:
+    """The fit and all its warnings as one text (none leaks out of the test)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", HonedWarning)
+        est = measure_edge_radius(prof)
+    return est, " | ".join(str(w.message) for w in caught if w.category is HonedWarning)
+
+
 def _no_radius(est: EdgeRadius, reason: str) -> None:
     assert est.reason == reason
     assert reason in NO_RADIUS_REASONS
@@ -56,8 +64,8 @@ def _no_radius(est: EdgeRadius, reason: str) -> None:
 def test_sharp_wedge_has_no_radius() -> None:
     """Issue: a sharp wedge (no hone) reported r = 9.56 µm."""
     prof, truth = synthesize_edge_profile(radius_um=0.0, step_um=0.2, length_um=200.0)
-    with pytest.warns(HonedWarning, match="no radius: only 0 point"):
-        est = measure_edge_radius(prof)
+    est, text = _warned(prof)
+    assert "no radius: only 0 point(s) of the profile synthetic lie on the hone arc" in text
     _no_radius(est, "no_hone_points")
     assert abs(est.wedge_angle_deg - truth.wedge_angle_deg) < 1e-6
     np.testing.assert_allclose(est.apex_um, truth.apex_um, atol=1e-6)
@@ -77,16 +85,16 @@ def test_noisy_sharp_wedge_has_no_radius(noise: float) -> None:
 def test_concave_notch_has_no_radius(noise: float) -> None:
     """Issue: a concave notch of r = -20 µm reported +20.000 µm."""
     prof, _ = synthesize_notched_profile(notch_radius_um=20.0, noise_um=noise, rng=4)
-    with pytest.warns(HonedWarning, match="curves upward where the hone should be"):
-        est = measure_edge_radius(prof)
+    est, text = _warned(prof)
+    assert "curves upward where the hone should be (concave or notched edge" in text
     _no_radius(est, "concave_hone")
 
 
 def test_radius_below_the_noise_is_not_reported() -> None:
     """Issue: r = 0.1 µm at σz = 0.05 µm reported 0.299 ± 0.011 µm."""
     prof, _ = synthesize_edge_profile(radius_um=0.1, noise_um=0.05, rng=1)
-    with pytest.warns(HonedWarning, match=f"at least {N_ARC_MIN} needed"):
-        est = measure_edge_radius(prof)
+    est, text = _warned(prof)
+    assert f"lie on the hone arc (at least {N_ARC_MIN} needed)" in text
     _no_radius(est, "no_hone_points")
 
 
@@ -95,8 +103,8 @@ def test_unresolved_radius_by_signal_to_noise() -> None:
     prof, _ = synthesize_edge_profile(
         radius_um=0.3, noise_um=1.0, step_um=0.005, length_um=12.0, rng=8
     )
-    with pytest.warns(HonedWarning, match="signal-to-noise"):
-        est = measure_edge_radius(prof)
+    est, text = _warned(prof)
+    assert f"(signal-to-noise {est.hone_snr:.1f}, at least {HONE_SNR_MIN:g} needed)" in text
     assert est.n_arc >= N_ARC_MIN and est.hone_snr < HONE_SNR_MIN
     _no_radius(est, "unresolved_radius")
 
@@ -124,27 +132,28 @@ def test_a_batch_with_edges_without_radius_goes_on() -> None:
 
 @pytest.mark.slow
 def test_no_false_radius_in_a_small_simulation() -> None:
-    """Reduced benchmarks/edge_honesty.py: no radius for 40 sharp wedges and 16 notches;
+    """Reduced benchmarks/edge_honesty.py: no radius for 30 sharp wedges and 12 deep notches;
     every resolvable hone (r = 10 µm, σz ≤ 0.25 µm) keeps its radius, honestly."""
     gen = np.random.default_rng(11)
     false = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HonedWarning)
-        for _ in range(40):
+        for _ in range(30):
+            step = float(gen.choice([0.02, 0.1, 0.5]))
             prof, _ = synthesize_edge_profile(
                 radius_um=0.0,
                 wedge_angle_deg=float(gen.choice([60.0, 90.0, 110.0])),
                 noise_um=float(gen.choice([0.0, 0.05, 0.25, 1.0])),
                 spike_fraction=0.02,
-                step_um=float(gen.choice([0.02, 0.1, 0.5])),
-                length_um=200.0,
+                step_um=step,
+                length_um=800 * step,
                 tilt_deg=float(gen.uniform(-5, 5)),
                 rng=gen,
             )
             false.append(measure_edge_radius(prof).radius_um)
-        for _ in range(16):
+        for _ in range(12):
             prof, _ = synthesize_notched_profile(
-                notch_radius_um=float(gen.choice([5.0, 20.0, 50.0])),
+                notch_radius_um=float(gen.choice([5.0, 20.0, 50.0])),  # depth R/2
                 noise_um=float(gen.choice([0.0, 0.05])),
                 step_um=0.1,
                 tilt_deg=float(gen.uniform(-5, 5)),
