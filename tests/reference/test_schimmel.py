@@ -136,7 +136,7 @@ def test_centre_to_corner_difference_and_five_mm_width(analysis):
     # (15-40 µm) and the pooled parabola's span (2-10 µm, b2 standard error ~40 %).
     comp = {c.statement: c for c in analysis.comparisons}
     diff = comp["centre vs start-of-corner radius difference"]
-    assert diff.agrees
+    assert diff.input and diff.recovered  # the truth's curvature was sized from this statement
     assert comp["set C: variation across a 5 mm width centred on the edge centre"].agrees
 
 
@@ -155,11 +155,12 @@ def test_force_intercepts_thrust_effect_and_band_separation(analysis):
     # "intercepts ... are higher when the materials are being cut with tools of higher edge
     # radius"; "the effect of the edge radius is visibly larger on the thrust force"; for zinc
     # the 95 % bands "lie far apart".
+    # Both are properties of the simulated truth (P > 0, P_t > P_c): inputs, recovered by the fits.
     comp = {c.statement: c for c in analysis.comparisons}
     assert comp[
         "intercepts higher with the larger edge radius (all materials, both components)"
-    ].agrees
-    assert comp["edge-radius effect larger on thrust than on cutting force"].agrees
+    ].recovered
+    assert comp["edge-radius effect larger on thrust than on cutting force"].recovered
     zinc = [
         s
         for s in analysis.forces.separations
@@ -185,3 +186,39 @@ def test_fig4_zone_selection(analysis):
     assert r.r_squared_mean < c.r_squared_mean
     assert r.intercept_bias > k * r.intercept_sd
     assert abs(n.slope_bias) > k * n.slope_sd and abs(c.slope_bias) < k * c.slope_sd
+
+
+def _documented_verdicts() -> dict[str, str]:
+    """Statement -> the "agrees" cell of docs/reproduction.md section 3 (seed 2000)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "reproduction.md").read_text(encoding="utf-8")
+    section = text[text.index("## 3. Schimmel") :]
+    header = "| statement | paper | ours | agrees | note |"
+    lines = section[section.index(header) :].splitlines()[2:]
+    rows = {}
+    for line in lines:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        rows[cells[0]] = cells[3]
+    return rows
+
+
+def test_simulation_inputs_are_marked_input_never_agrees(analysis):
+    # issue 13 item 8: a statement the simulated truth was set from cannot "agree"; it is an
+    # input (and the note says whether the analysis recovers it).  The shortfalls below
+    # nominal and the spreads of sets A-C are such inputs (SET_TRUTH was chosen from them).
+    inputs = {c.statement: c for c in analysis.comparisons if c.input}
+    for s in ("A", "B", "C"):
+        for statement in (
+            f"set {s}: edge-centre mean below nominal",
+            f"set {s}: variation about the mean",
+            f"set {s}: 50 % of the values within a range of",
+        ):
+            assert inputs[statement].verdict == "input" and inputs[statement].agrees is None
+            assert inputs[statement].recovered  # recovered from the simulated profiles
+    assert all(c.agrees is None and c.verdict == "input" for c in inputs.values())
+    # docs/reproduction.md shows the same verdicts as the analysis of the seed-2000 study
+    assert _documented_verdicts() == {c.statement: c.verdict for c in analysis.comparisons}

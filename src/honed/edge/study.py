@@ -134,13 +134,28 @@ class SchimmelStudy(Result):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Comparison(Result):
-    """One quantitative statement of the paper, its value and ours."""
+    """One quantitative statement of the paper, its value and ours.
+
+    ``input`` marks a statement that the simulation's truth was set from: ours cannot agree or
+    disagree with it (``agrees`` is None); ``recovered`` then says whether the analysis of the
+    simulated profiles gets the input back.  ``verdict`` is what the tables print: ``"input"``,
+    ``"yes"``, ``"no"`` or ``"—"`` (a value that one realisation cannot check).
+    """
 
     statement: str
     paper: str
     ours: str
     agrees: bool | None
     note: str = ""
+    input: bool = False
+    recovered: bool | None = None
+
+    @property
+    def verdict(self) -> str:
+        """``"input"``, ``"yes"``, ``"no"`` or ``"—"``."""
+        if self.input:
+            return "input"
+        return "—" if self.agrees is None else ("yes" if self.agrees else "no")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -447,8 +462,9 @@ def analyze_schimmel_study(study: SchimmelStudy) -> SchimmelAnalysis:
     -------
     SchimmelAnalysis
         ``comparisons`` lists each quantitative statement of the paper's edge section with the
-        paper's value and ours; ``agrees`` is None where the statement is an input of the
-        simulation or cannot be checked.
+        paper's value and ours; a statement the simulation's truth was set from is marked
+        ``input`` (``agrees`` None, ``recovered`` whether the analysis gets it back); ``agrees``
+        is also None where one realisation cannot check the statement.
     """
     import warnings
 
@@ -562,6 +578,22 @@ def _compare(
             Comparison(statement=statement, paper=paper, ours=ours, agrees=agrees, note=note)
         )
 
+    def given(statement: str, paper: str, ours: str, recovered: bool | None, note: str) -> None:
+        """A statement the simulated truth was set from: an input, recovered or not."""
+        if recovered is not None:
+            note += f" (recovered: {'yes' if recovered else 'no'})"
+        out.append(
+            Comparison(
+                statement=statement,
+                paper=paper,
+                ours=ours,
+                agrees=None,
+                note=note,
+                input=True,
+                recovered=recovered,
+            )
+        )
+
     err = np.abs(np.asarray(study.fit_errors_um))
     add(
         "measurement error of the edge radius",
@@ -572,7 +604,7 @@ def _compare(
     )
     gm = gauge.component("residual")
     grr = gauge.gauge
-    add(
+    given(
         "repeatability of the measurement (gauge study, set A, 3 repeat scans)",
         "profiles within 0.05 µm",
         f"radius repeat-scan σ {gm.stddev_um:.3f} µm; %GRR "
@@ -580,47 +612,50 @@ def _compare(
             "—" if grr is None else f"{grr.percent_grr:.2f} % of study variation, ndc {grr.ndc_int}"
         ),
         None,
-        "input: 0.05 µm is our height noise; the radius repeatability follows from it",
+        "0.05 µm is our height noise; the radius repeatability follows from it",
     )
     below = {"A": 15.0, "B": 15.0, "C": 5.0}
     for s in ("A", "B", "C"):
-        add(
+        given(
             f"set {s}: edge-centre mean below nominal",
             f"about {below[s]:g} µm",
             f"{st[s]['below_nominal_um']:.1f} µm ({st[s]['below_nominal_percent']:.1f} %)",
             bool(abs(st[s]["below_nominal_um"] - below[s]) < 5.0),
-            "simulation input; recovered within the standard error of 8 insert means",
+            f"the truth is {below[s]:g} µm below nominal; ours is the mean of the measured "
+            "radii, within 5 µm of it (about the standard error of 8 insert means)",
         )
-    add(
+    given(
         "shortfall relative to nominal, set A vs set C",
         "within 35 % (A), within 3 % (C)",
         f"{st['A']['below_nominal_percent']:.0f} % (A), {st['C']['below_nominal_percent']:.0f} % (C)",
         bool(st["A"]["below_nominal_percent"] < 35 and st["C"]["below_nominal_percent"] < 6),
-        "15/50.8 = 30 %, 5/152.4 = 3.3 %: the paper's 35 % and 3 % are rounded bounds",
+        "follows from the shortfalls above: 15/50.8 = 30 %, 5/152.4 = 3.3 % (the paper's 35 % "
+        "and 3 % are rounded bounds)",
     )
     var = {"A": 6.0, "B": 6.0, "C": 14.0}
     iqr = {"A": 10.0, "B": 10.0, "C": 25.0}
     for s in ("A", "B", "C"):
-        add(
+        given(
             f"set {s}: variation about the mean",
             f"about {var[s]:g} µm",
             f"mean |deviation| {st[s]['mean_abs_deviation_um']:.1f} µm (sd {st[s]['sd_um']:.1f})",
             bool(abs(st[s]["mean_abs_deviation_um"] - var[s]) < 0.35 * var[s]),
-            "read as the mean absolute deviation; with it the next line (IQR) also holds",
+            "σ_total of the truth set from it, read as the mean absolute deviation (0.80 σ)",
         )
-        add(
+        given(
             f"set {s}: 50 % of the values within a range of",
             f"{iqr[s]:g} µm",
             f"interquartile range {st[s]['iqr_um']:.1f} µm",
             bool(abs(st[s]["iqr_um"] - iqr[s]) < 0.4 * iqr[s]),
+            "the reading above was chosen because it also gives this as the IQR (1.35 σ)",
         )
     for s in ("A", "B", "C"):
-        add(
+        given(
             f"set {s}: variation about the mean as a share of nominal",
             "approximately 10 %",
             f"{100 * st[s]['mean_abs_deviation_um'] / st[s]['nominal_um']:.0f} %",
             None,
-            "the paper's own numbers give 12 %, 6 %, 9 %",
+            "follows from the inputs: the paper's own numbers give 12 %, 6 %, 9 %",
         )
     nb = nested["B"]
     add(
@@ -670,11 +705,13 @@ def _compare(
         e.coefficients[2] > 0 and (e.vertex_mm is not None and -6.7 < e.vertex_mm < 7.8)
         for e in fits
     )
-    add(
+    given(
         "radius at the edge centre lower than near the corners (parabola, vertex inside)",
         "consistently",
         f"{lower_centre} of {len(fits)} edges",
         bool(lower_centre >= 0.75 * len(fits)),
+        "every edge of the truth is a parabola with its vertex inside the edge; ours counts "
+        "the fitted parabolas that are",
     )
     add(
         "R² of the individual parabolic fits",
@@ -701,11 +738,13 @@ def _compare(
             centre = b0 + b1 * 0.7 + b2 * 0.49
             ends = max(b0 + b1 * x + b2 * x * x for x in (7.8, -6.7))
             diffs.append(ends - centre)
-    add(
+    given(
         "centre vs start-of-corner radius difference",
         "as large as 25 µm",
         f"largest fitted difference {max(diffs):.1f} µm",
         bool(10.0 < max(diffs) < 40.0),
+        "the truth's curvature c was sized for a difference up to about 25 µm; ours is the "
+        "largest of the fitted parabolas (10-40 µm counts as recovered)",
     )
     c_fit = along["C"].pooled
     grid = np.linspace(-2.5, 2.5, 51)
@@ -723,20 +762,24 @@ def _compare(
         None,
         f"against corner(insert): P = {corner.insert_vs_corner.p:.2g}",
     )
-    add(
+    given(
         "corner GLM: position significant",
         "P = 0.009",
         f"P = {corner.row('position').p:.2g}",
         bool((corner.row("position").p or 1.0) < 0.05),
+        "the truth has an apex effect of 3.3 µm; ours is the test on one realisation "
+        "(P < 0.05 counts as recovered)",
     )
     insig = [
         corner.row(s).p for s in ("corner(insert)", "insert×position", "position×corner(insert)")
     ]
-    add(
+    given(
         "corner GLM: corner(insert) and both interactions insignificant",
         "insignificant",
         "P = " + ", ".join(f"{p:.2g}" for p in insig if p is not None),
         bool(all(p is not None and p > 0.05 for p in insig)),
+        "the truth has no corner effect and no interaction; ours are the tests on one "
+        "realisation (P > 0.05 counts as recovered)",
     )
     # forces
     radii = sorted({x.edge_radius_um for x in forces.lines})
@@ -746,24 +789,25 @@ def _compare(
         for m in FORCE_TRUTH
         for c in ("cutting", "thrust")
     )
-    add(
+    given(
         "intercepts higher with the larger edge radius (all materials, both components)",
         "higher",
         "yes" if higher else "no",
         higher,
-        "intercepts as ploughing measure are contested (size effect)",
+        "the truth's forces grow with r (P_c, P_t > 0); ours from the fitted lines; intercepts "
+        "as ploughing measure are contested (size effect)",
     )
     ratio = [
         (forces.line(m, "thrust", rb).intercept - forces.line(m, "thrust", ra).intercept)
         / (forces.line(m, "cutting", rb).intercept - forces.line(m, "cutting", ra).intercept)
         for m in FORCE_TRUTH
     ]
-    add(
+    given(
         "edge-radius effect larger on thrust than on cutting force",
         "visibly larger",
         "Δ intercept thrust / cutting = " + ", ".join(f"{v:.1f}" for v in ratio),
         bool(all(v > 1 for v in ratio)),
-        "a property of the simulated truth (P_t > P_c), checked through the fits",
+        "the truth has P_t > P_c; ours from the fitted lines",
     )
     zinc = [s for s in forces.separations if s.material == "zinc" and s.radius_low_um == ra]
     add(
@@ -812,11 +856,11 @@ def _compare(
         "error",
     )
     hr = [h / (r / 1000) for h in H_MM for r in (ra, rb)]
-    add(
+    given(
         "h / r_n of the force tests",
         "between 0.5 and 5",
         f"{min(hr):.1f} to {max(hr):.1f} (sets A and B)",
         None,
-        "design input",
+        "the design of the force tests",
     )
     return out

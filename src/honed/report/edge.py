@@ -471,7 +471,7 @@ def comparison_section(comparisons: Sequence[Any], *, title: str) -> Section:
             c.statement,
             c.paper,
             c.ours,
-            "—" if c.agrees is None else ("yes" if c.agrees else "no"),
+            c.verdict,
             c.note,
         ]
         for c in comparisons
@@ -482,8 +482,9 @@ def comparison_section(comparisons: Sequence[Any], *, title: str) -> Section:
             Table(
                 ["statement", "paper", "ours", "agrees", "note"],
                 rows,
-                caption="— : an input of the simulation, or a value that one realisation cannot "
-                "check (see docs/reproduction.md)",
+                caption="input: the simulation's truth was set from this statement (the note "
+                "says whether the analysis recovers it); — : a value that one realisation "
+                "cannot check (see docs/reproduction.md)",
             )
         ],
         level=3,

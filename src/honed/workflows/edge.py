@@ -1300,8 +1300,7 @@ class EdgeReproduction(Outcome):
         """The comparison as a Markdown table."""
         lines = ["| statement | paper | ours | agrees | note |", "|---|---|---|---|---|"]
         for c in self.comparisons:
-            mark = "—" if c.agrees is None else ("yes" if c.agrees else "no")
-            cells = [c.statement, c.paper, c.ours, mark, c.note]
+            cells = [c.statement, c.paper, c.ours, c.verdict, c.note]
             lines.append("| " + " | ".join(x.replace("|", "\\|") for x in cells) + " |")
         return "\n".join(lines)
 
@@ -1310,7 +1309,11 @@ class EdgeReproduction(Outcome):
             return self.to_markdown()
         return "\n".join(
             f"{c.statement}: paper {c.paper}; ours {c.ours}"
-            + ("" if c.agrees is None else f" [{'agrees' if c.agrees else 'differs'}]")
+            + (
+                " [input]"
+                if c.input
+                else ("" if c.agrees is None else f" [{'agrees' if c.agrees else 'differs'}]")
+            )
             for c in self.comparisons
         )
 
