@@ -237,6 +237,14 @@ SPC_EXAMPLE_ROUNDED_MM = 0.0013
 # for the approximation error of Bissell's interval at n = 50).
 SPC_COVERAGE_ATOL = 0.035
 
+# --- doe workflows and files (tests/unit/test_workflows_doe.py) -----------------------------
+# Two least-squares codes (honed's QR in extended precision, statsmodels' pinv) on Table 3's
+# well-conditioned coded 2fi model agree to ~1e-13 relative; 1e-9 leaves four orders.
+DOE_PREDICT_RTOL = 1e-9
+# A noise-free quadratic: the stationary point and the eigenvalues are exact up to rounding of
+# the fit (~1e-13 in coded units); 1e-9 natural/coded units leaves the same margin.
+DOE_STATIONARY_EXACT = 1e-9
+
 #: The workbench's profiler model (polynomial coefficients and covariance shipped as JSON, in
 #: coded units) against the fit's own evaluation and predict_response: both are the same
 #: linear algebra in float64 on coded factors, so they agree to rounding; 1e-9 relative leaves
