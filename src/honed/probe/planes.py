@@ -117,7 +117,7 @@ def make_gauge_block(top: int, base: int, length: float) -> GaugeBlock:
     Examples
     --------
     >>> make_gauge_block(4, 1, 10.0)
-    GaugeBlock(top=4, base=1, length=10.0)
+    GaugeBlock(top=4, base=1, length=10)
     """
     ids = []
     for name, value in (("top", top), ("base", base)):
