@@ -162,6 +162,10 @@ DOE_LOCAL_OPT_ATOL = 1e-9
 # Intervals at the optimum vs honed.doe.rsm.predict_response: the same formula through the
 # natural-unit polynomial and its covariance instead of the QR factor; rounding only.
 DOE_INTERVAL_RTOL = 1e-9
+# A spec's region through the workflow: an active sphere or linear constraint at the optimum
+# holds with equality to SLSQP's constraint tolerance (~1e-10 on the coded scale); 1e-6 [coded
+# units or natural units of order 10] leaves a margin for the unit conversion.
+DOE_SPEC_REGION_ATOL = 1e-6
 
 # --- edge -----------------------------------------------------------------------------------
 # edge statistics (variability, forces, study)

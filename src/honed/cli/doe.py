@@ -669,7 +669,23 @@ def optimize_cmd(
             "v=0.5; repeat or comma-separate.",
         ),
     ] = None,
-    level: LevelOption = 0.95,
+    level: Annotated[
+        float | None,
+        typer.Option(
+            "--level",
+            help="The confidence level of the intervals at the optimum and of the pessimistic "
+            "bounds, 0 to 1 (default: the spec's [options] level, else 0.95).",
+            show_default=False,
+        ),
+    ] = None,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict",
+            help="Refuse a fitted model that drives the optimum when it has significant lack "
+            "of fit (p < 0.05) or a negative predicted R² (without it, a warning).",
+        ),
+    ] = False,
     scheduler: SchedulerOption = None,
     store: StoreOption = None,
     json_output: JsonOption = False,
@@ -686,6 +702,7 @@ def optimize_cmd(
             robustness=robustness,
             setting_sd=parse_setting_sd(setting_sd or []),
             level=level,
+            strict=strict,
             scheduler=scheduler,
             progress=terminal_progress(quiet=quiet),
         )

@@ -24,6 +24,7 @@ import io
 import keyword
 import math
 import os
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -40,11 +41,18 @@ if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
     from honed.doe.desirability import DesirabilityGoal
+    from honed.doe.optimize import Region
     from honed.io.tables import TableData
 
 __all__ = [
     "BOOKKEEPING_COLUMNS",
+    "FACTOR_KEYS",
+    "OPTION_KEYS",
     "PAPER_GROUPS",
+    "REGION_KEYS",
+    "RESPONSE_KEYS",
+    "SPEC_GOALS",
+    "SPEC_OBJECTIVES",
     "SPEC_SECTIONS",
     "FactorInference",
     "OptimizationSpec",
@@ -53,6 +61,7 @@ __all__ = [
     "load_optimization_spec",
     "paper_spec_path",
     "read_doe_data",
+    "spec_keys",
     "read_paper_table3",
 ]
 
@@ -64,9 +73,12 @@ _GROUP_FILES = {
     "IV": "subhas2000_group4.toml",
 }
 #: Top-level tables of a spec, in the order they are read.
-SPEC_SECTIONS = ("factors", "responses", "options")
-_FACTOR_KEYS = ("low", "high", "step", "unit")
-_RESPONSE_KEYS = (
+SPEC_SECTIONS = ("factors", "responses", "region", "options")
+#: Keys of a ``[factors.NAME]`` table: a numeric factor (low, high, step, unit) or a text
+#: factor (levels, with an optional categorical goal and its values).
+FACTOR_KEYS = ("low", "high", "step", "unit", "levels", "goal", "values")
+#: Keys of a ``[responses.NAME]`` table.
+RESPONSE_KEYS = (
     "unit",
     "equation",
     "data",
@@ -79,10 +91,52 @@ _RESPONSE_KEYS = (
     "shape",
     "shape_high",
     "weight",
+    "points",
 )
-_OPTION_KEYS = ("seed", "n_alternatives", "n_screen", "n_starts")
+#: Keys of the ``[region]`` table (DESIGN.md "Contract additions").
+REGION_KEYS = ("sphere", "constraints", "box")
+#: Keys of the ``[options]`` table.
+OPTION_KEYS = (
+    "seed",
+    "n_alternatives",
+    "n_screen",
+    "n_starts",
+    "n_candidates",
+    "objective",
+    "level",
+    "strict",
+)
+_WHOLE_OPTIONS = ("seed", "n_alternatives", "n_screen", "n_starts", "n_candidates")
 #: Goals of a spec response (``none``: reported, not optimized).
-SPEC_GOALS = ("maximize", "minimize", "target", "none")
+SPEC_GOALS = ("maximize", "minimize", "target", "box", "piecewise", "none")
+#: ``[options] objective``: D of the predicted means, or of the unfavourable prediction bounds
+#: (the names of :data:`honed.doe.optimize.OBJECTIVES`).
+SPEC_OBJECTIVES = ("mean", "pessimistic")
+_SPEC_KEYS = {
+    "factors": FACTOR_KEYS,
+    "responses": RESPONSE_KEYS,
+    "region": REGION_KEYS,
+    "options": OPTION_KEYS,
+}
+
+
+def spec_keys(table: str) -> tuple[str, ...]:
+    """The keys a spec table accepts: ``spec_keys("factors")`` includes ``"unit"``.
+
+    Parameters
+    ----------
+    table : {"factors", "responses", "region", "options"}
+
+    Examples
+    --------
+    >>> "sphere" in spec_keys("region")
+    True
+    """
+    if table not in _SPEC_KEYS:
+        raise InputError(
+            f"spec table {table!r} does not exist; the tables are {', '.join(SPEC_SECTIONS)}"
+        )
+    return _SPEC_KEYS[table]
 
 
 def _data_dir() -> Any:
@@ -351,23 +405,36 @@ class OptimizationSpec:
     path : str
         The spec file as given (messages name it).
     factors : dict
-        ``name -> (low, high)`` in natural units.
+        ``name -> (low, high)`` of the numeric factors, in natural units.
     steps : dict
         ``name -> step`` of a discrete search, or None (continuous).
     responses : dict
         ``name -> ResponseSpec``, in spec order.
     options : dict
-        The ``[options]`` table (whole numbers >= 0).
+        The ``[options]`` table: whole numbers (``seed``, ``n_alternatives``, ``n_screen``,
+        ``n_starts``, ``n_candidates``), ``objective`` (text), ``level`` (0 to 1) and
+        ``strict`` (true/false); only the keys the spec gives.
     units : dict
         ``name -> unit`` of the factors and responses that give ``unit = "..."``.
+    levels : dict
+        ``name -> levels`` of the text factors (``levels = ["A", "B"]``), searched over.
+    categorical : dict
+        ``name -> DesirabilityGoal`` (``goal = "categorical"``) of the text factors that
+        have one.
+    region : Region or None
+        The ``[region]`` table (sphere radius in coded units, linear constraints in natural
+        units, whether the box applies); None: the factor box only.
     """
 
     path: str
     factors: dict[str, tuple[float, float]]
     steps: dict[str, float | None]
     responses: dict[str, ResponseSpec]
-    options: dict[str, int] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
+    levels: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    categorical: dict[str, DesirabilityGoal] = field(default_factory=dict)
+    region: Region | None = None
 
     @property
     def goals(self) -> dict[str, DesirabilityGoal]:
@@ -427,7 +494,13 @@ def _unit(table: Mapping[str, Any], where: str) -> str:
 
 def _factors(
     table: Any, where_file: str
-) -> tuple[dict[str, tuple[float, float]], dict[str, Any], dict[str, str]]:
+) -> tuple[
+    dict[str, tuple[float, float]],
+    dict[str, Any],
+    dict[str, str],
+    dict[str, tuple[str, ...]],
+    dict[str, DesirabilityGoal],
+]:
     from honed.doe.expressions import FUNCTIONS
 
     if not isinstance(table, dict) or not table:
@@ -435,6 +508,8 @@ def _factors(
     factors: dict[str, tuple[float, float]] = {}
     steps: dict[str, float | None] = {}
     units: dict[str, str] = {}
+    levels: dict[str, tuple[str, ...]] = {}
+    categorical: dict[str, DesirabilityGoal] = {}
     for name, entry in table.items():
         where = f"{where_file}, [factors.{name}]"
         if not name.isidentifier() or keyword.iskeyword(name) or name in FUNCTIONS:
@@ -444,15 +519,26 @@ def _factors(
             )
         if not isinstance(entry, dict):
             raise InputError(f"{where} must be a table with low and high")
-        _unknown(entry, _FACTOR_KEYS, where)
+        _unknown(entry, FACTOR_KEYS, where)
+        if unit := _unit(entry, where):
+            units[name] = unit
+        if "levels" in entry:
+            levels[name], goal = _text_factor(entry, where)
+            if goal is not None:
+                categorical[name] = goal
+            continue
+        for key in ("goal", "values"):
+            if key in entry:
+                raise InputError(
+                    f'{where}: {key} belongs to a text factor; give it levels = ["A", "B"] '
+                    "or move the goal to a [responses.NAME] table"
+                )
         low = _number(entry, "low", where)
         high = _number(entry, "high", where)
         assert low is not None and high is not None
         if not low < high:
             raise InputError(f"{where}: low must be < high; got low={low:g}, high={high:g}")
         factors[name] = (low, high)
-        if unit := _unit(entry, where):
-            units[name] = unit
         step = _number(entry, "step", where, required=False)
         if step is not None:
             count = (high - low) / step if step > 0 else -1.0
@@ -461,7 +547,76 @@ def _factors(
                     f"{where}: step {step:g} must be > 0 and divide high - low = {high - low:g}"
                 )
         steps[name] = step
-    return factors, steps, units
+    if not factors:
+        raise InputError(
+            f"{where_file} has only text factors; add a numeric [factors.NAME] with low and high"
+        )
+    return factors, steps, units, levels, categorical
+
+
+def _text_factor(
+    entry: Mapping[str, Any], where: str
+) -> tuple[tuple[str, ...], DesirabilityGoal | None]:
+    """The levels of a text factor and its categorical goal (None without one)."""
+    from honed.doe.desirability import DesirabilityGoal
+
+    for key in ("low", "high", "step"):
+        if key in entry:
+            raise InputError(
+                f"{where}: a text factor has levels, not {key}; remove {key} (or levels, for a "
+                "numeric factor)"
+            )
+    raw = entry["levels"]
+    if (
+        not isinstance(raw, list)
+        or not raw
+        or not all(isinstance(v, str | int | float) and not isinstance(v, bool) for v in raw)
+    ):
+        raise InputError(f'{where}: levels must be a list of level names, e.g. ["A", "B"]')
+    names = tuple(str(v).strip() for v in raw)
+    if len(set(names)) != len(names) or "" in names:
+        raise InputError(f"{where}: levels must be distinct, non-empty names; got {list(names)}")
+    goal = entry.get("goal")
+    if goal is None:
+        if "values" in entry:
+            raise InputError(f'{where}: values needs goal = "categorical"')
+        return names, None
+    if goal != "categorical":
+        raise InputError(
+            f'{where}: a text factor\'s goal must be "categorical" (d of each level in values); '
+            f"got {shown(goal)}"
+        )
+    values = entry.get("values")
+    if not isinstance(values, dict):
+        raise InputError(
+            f'{where}: goal = "categorical" needs values = {{{names[0]} = 1.0, ...}}, the d of '
+            "each level"
+        )
+    given = {str(k) for k in values}
+    if given != set(names):
+        missing = [n for n in names if n not in given]
+        extra = sorted(given - set(names))
+        what = "; ".join(
+            part
+            for part in (
+                f"missing {', '.join(missing)}" if missing else "",
+                f"not a level: {', '.join(extra)}" if extra else "",
+            )
+            if part
+        )
+        raise InputError(f"{where}: values must give d for every level and only those ({what})")
+    for level, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(
+                f"{where}: values.{level} must be a number in [0, 1]; got {shown(value)}"
+            )
+    try:
+        spec = DesirabilityGoal(
+            goal="categorical", values={str(k): float(v) for k, v in values.items()}
+        )
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    return names, spec
 
 
 def _goal(table: Mapping[str, Any], where: str) -> tuple[str, DesirabilityGoal | None]:
@@ -469,14 +624,36 @@ def _goal(table: Mapping[str, Any], where: str) -> tuple[str, DesirabilityGoal |
 
     goal = table.get("goal", "none")
     if goal not in SPEC_GOALS:
+        hint = (
+            " (categorical goals belong to text factors: [factors.NAME] with levels)"
+            if goal == "categorical"
+            else ""
+        )
         raise InputError(
-            f"{where}: goal {goal!r} is not supported; choose maximize, minimize, target or none"
+            f"{where}: goal {shown(goal)} is not supported{hint}; choose "
+            + ", ".join(SPEC_GOALS[:-1])
+            + " or none"
         )
     if goal == "none":
-        for key in ("low", "high", "target"):
+        for key in ("low", "high", "target", "points"):
             if key in table:
-                raise InputError(f"{where}: {key} needs a goal (maximize, minimize, target)")
+                raise InputError(
+                    f"{where}: {key} needs a goal (maximize, minimize, target, box, piecewise)"
+                )
         return goal, None
+    if goal != "target" and "target" in table:
+        raise InputError(f'{where}: target needs goal = "target"; remove it or change the goal')
+    if goal == "piecewise":
+        return goal, _piecewise(table, where)
+    if "points" in table:
+        raise InputError(f'{where}: points needs goal = "piecewise"; remove it or change the goal')
+    if goal == "box":
+        for key in ("shape", "shape_high"):
+            if key in table:
+                raise InputError(
+                    f"{where}: a box goal has no {key} (d is 1 inside low..high, 0 outside); "
+                    f"remove {key}"
+                )
     low = _number(table, "low", where)
     high = _number(table, "high", where)
     target = _number(table, "target", where, required=goal == "target")
@@ -494,14 +671,51 @@ def _goal(table: Mapping[str, Any], where: str) -> tuple[str, DesirabilityGoal |
     return goal, spec
 
 
+def _piecewise(table: Mapping[str, Any], where: str) -> DesirabilityGoal:
+    """A ``goal = "piecewise"`` response: ``points = [[y, d], ...]`` (R's ``dArb``)."""
+    from honed.doe.desirability import DesirabilityGoal
+
+    for key in ("low", "high", "shape", "shape_high"):
+        if key in table:
+            raise InputError(
+                f"{where}: a piecewise goal takes its range from points, not {key}; remove {key}"
+            )
+    points = table.get("points")
+    example = "points = [[0.2, 1.0], [0.5, 0.6], [0.8, 0.0]]"
+    if not isinstance(points, list) or not all(
+        isinstance(p, list)
+        and len(p) == 2
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in p)
+        for p in points
+    ):
+        raise InputError(
+            f'{where}: goal = "piecewise" needs points as [y, d] pairs of numbers, e.g. {example}'
+        )
+    weight = _number(table, "weight", where, required=False)
+    try:
+        return DesirabilityGoal(
+            goal="piecewise",
+            points=[(float(y), float(d)) for y, d in points],
+            **({"weight": weight} if weight is not None else {}),
+        )
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
 def _response(
-    name: str, table: Any, *, where: str, factors: Sequence[str], base: Path
+    name: str,
+    table: Any,
+    *,
+    where: str,
+    factors: Sequence[str],
+    numeric: Sequence[str],
+    base: Path,
 ) -> ResponseSpec:
     from honed.doe.expressions import parse_expression
 
     if not isinstance(table, dict):
         raise InputError(f"{where} must be a table with an equation or data")
-    _unknown(table, _RESPONSE_KEYS, where)
+    _unknown(table, RESPONSE_KEYS, where)
     if name in factors:
         raise InputError(f"{where}: {name!r} is already a factor; name the response differently")
     has_eq, has_data = "equation" in table, "data" in table
@@ -512,7 +726,14 @@ def _response(
         text = table["equation"]
         if not isinstance(text, str):
             raise InputError(f"{where}: equation must be a string")
-        parse_expression(text, list(factors), what=f"{where}: equation")  # names and syntax
+        text_names = [n for n in factors if n not in numeric]
+        used = [n for n in text_names if re.search(rf"\b{re.escape(n)}\b", text)]
+        if used:
+            raise InputError(
+                f"{where}: the equation uses the text factor {used[0]!r}; an equation takes "
+                'numeric factors only (fit the response with data = "runs.csv" instead)'
+            )
+        parse_expression(text, list(numeric), what=f"{where}: equation")  # names and syntax
         return ResponseSpec(
             name=name,
             where=where,
@@ -566,15 +787,27 @@ def load_optimization_spec(path: str | os.PathLike[str] | Any) -> OptimizationSp
     Raises
     ------
     InputError
-        Unreadable TOML, unknown keys or names, bad equations, impossible goals.
+        Unreadable TOML, unknown keys or names, bad equations, impossible goals, a region
+        constraint that is not linear or names an unknown factor, a bad option value.
     """
     label = str(path)
     spec, base = _read_toml(path)
     where_file = f"spec file {label}"
     _unknown(spec, SPEC_SECTIONS, where_file)
-    factors, steps, units = _factors(spec.get("factors"), where_file)
-    responses = _responses(spec.get("responses"), where_file, factors=list(factors), base=base)
+    factors, steps, units, levels, categorical = _factors(spec.get("factors"), where_file)
+    responses = _responses(
+        spec.get("responses"),
+        where_file,
+        factors=[*factors, *levels],
+        numeric=list(factors),
+        base=base,
+    )
     units.update({name: r.unit for name, r in responses.items() if r.unit})
+    region = (
+        _region(spec["region"], where_file, list(factors), list(responses))
+        if "region" in spec
+        else None
+    )
     options = _options(spec.get("options", {}), where_file)
     return OptimizationSpec(
         path=label,
@@ -583,17 +816,25 @@ def load_optimization_spec(path: str | os.PathLike[str] | Any) -> OptimizationSp
         responses=responses,
         options=options,
         units=units,
+        levels=levels,
+        categorical=categorical,
+        region=region,
     )
 
 
 def _responses(
-    table: Any, where_file: str, *, factors: Sequence[str], base: Path
+    table: Any, where_file: str, *, factors: Sequence[str], numeric: Sequence[str], base: Path
 ) -> dict[str, ResponseSpec]:
     if not isinstance(table, dict) or not table:
         raise InputError(f"{where_file} has no [responses.NAME] tables; add one per response")
     responses = {
         name: _response(
-            name, entry, where=f"{where_file}, [responses.{name}]", factors=factors, base=base
+            name,
+            entry,
+            where=f"{where_file}, [responses.{name}]",
+            factors=factors,
+            numeric=numeric,
+            base=base,
         )
         for name, entry in table.items()
     }
@@ -602,11 +843,88 @@ def _responses(
     return responses
 
 
-def _options(options: Any, where_file: str) -> dict[str, int]:
+def _region(
+    table: Any, where_file: str, factors: Sequence[str], responses: Sequence[str]
+) -> Region:
+    """The ``[region]`` table: ``sphere = RHO`` (coded units), ``constraints = [...]``
+    (natural units, read by the whitelist parser), ``box = true|false``."""
+    from honed.doe.optimize import Region, parse_constraint
+
+    where = f"{where_file}, [region]"
+    if not isinstance(table, dict):
+        raise InputError(f"{where_file}: [region] must be a table with sphere and/or constraints")
+    _unknown(table, REGION_KEYS, where)
+    sphere = _number(table, "sphere", where, required=False)
+    if sphere is not None and not sphere > 0:
+        raise InputError(
+            f"{where}: sphere must be a radius > 0 in coded units (low..high -> -1..+1); "
+            f"got {sphere:g}"
+        )
+    raw = table.get("constraints", [])
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list) or not all(isinstance(c, str) for c in raw):
+        raise InputError(
+            f'{where}: constraints must be a list of text, e.g. constraints = ["v + 100*f <= 40"]'
+        )
+    for text in raw:
+        try:
+            parse_constraint(text, factors, responses)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+    box = table.get("box", True)
+    if not isinstance(box, bool):
+        raise InputError(f"{where}: box must be true or false; got {shown(box)}")
+    try:
+        return Region(sphere=sphere, constraints=tuple(raw), box=box)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _options(options: Any, where_file: str) -> dict[str, Any]:
+    from honed.doe import optimize as core
+
+    where = f"{where_file}, [options]"
     if not isinstance(options, dict):
         raise InputError(f"{where_file}: [options] must be a table")
-    _unknown(options, _OPTION_KEYS, f"{where_file}, [options]")
+    _unknown(options, OPTION_KEYS, where)
+    bounds = {
+        "seed": (0, None),
+        "n_alternatives": (0, core.MAX_ALTERNATIVES),
+        "n_screen": (16, core.MAX_SCREEN),
+        "n_starts": (1, core.MAX_STARTS),
+        "n_candidates": (1, core.MAX_CANDIDATES),
+    }
     for key, value in options.items():
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InputError(f"{where_file}, [options]: {key} must be a whole number >= 0")
-    return dict(options)
+        if key in _WHOLE_OPTIONS:
+            low, high = bounds[key]
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InputError(
+                    f"{where}: {key} must be a whole number >= {low}; got {shown(value)}"
+                )
+            if high is not None and value > high:
+                raise InputError(
+                    f"{where}: {key} must be at most {high:,} (each one costs search time and "
+                    f"memory); got {value:,}"
+                )
+        elif key == "objective" and value not in SPEC_OBJECTIVES:
+            raise InputError(
+                f"{where}: objective {shown(value)} is not supported; choose "
+                + " or ".join(f'"{o}"' for o in SPEC_OBJECTIVES)
+                + " (D of the predicted means, or of the unfavourable prediction bounds)"
+            )
+        elif key == "level" and (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not 0.0 < float(value) < 1.0
+        ):
+            raise InputError(
+                f"{where}: level must be a confidence level between 0 and 1, e.g. 0.95; got "
+                f"{shown(value)}"
+            )
+        elif key == "strict" and not isinstance(value, bool):
+            raise InputError(f"{where}: strict must be true or false; got {shown(value)}")
+    out = dict(options)
+    if "level" in out:
+        out["level"] = float(out["level"])
+    return out

@@ -1496,6 +1496,11 @@ class OptimizationProblem:
     def steps(self) -> dict[str, float | None]:
         return self.spec.steps
 
+    @property
+    def levels(self) -> dict[str, tuple[str, ...]]:
+        """Text factors and the levels searched over."""
+        return self.spec.levels
+
 
 def build_problem(spec: OptimizationSpec) -> OptimizationProblem:
     """Compile a spec's equations and fit its ``data = "runs.csv"`` responses.
@@ -1523,14 +1528,19 @@ def build_problem(spec: OptimizationSpec) -> OptimizationProblem:
             sources[name] = entry.equation
             continue
         assert entry.data is not None
-        frame = read_doe_data(entry.data, names, [name])
+        text = list(spec.levels)
+        frame = read_doe_data(entry.data, names, [name], categorical=text)
         try:
-            wanted = {n: u for n, u in units.items() if n in (*names, name)}
-            given = _merge_units(frame.units, wanted, [*names, name])
+            wanted = {n: u for n, u in units.items() if n in (*names, *text, name)}
+            given = _merge_units(frame.units, wanted, [*names, *text, name])
             for key, unit in given.items():
                 units.setdefault(key, unit)
             model = fit_response_surface(
-                frame, spec.factors, name, model=entry.model, units=given or None
+                frame,
+                {**spec.factors, **spec.levels},
+                name,
+                model=entry.model,
+                units=given or None,
             )
             if entry.reduce is not None:
                 model = reduce_response_surface(
@@ -1647,11 +1657,15 @@ class DoeOptimum(Outcome):
         u = self.problem.units
         responses = {n: u.get(n, "") for n in self.problem.spec.responses}
         return {
-            "factors": {n: u.get(n, "") for n in self.problem.factors},
+            "factors": {n: u.get(n, "") for n in [*self.problem.factors, *self.problem.levels]},
             "responses": responses,
             "intervals": {n: responses[n] for n in self.intervals},
             "desirability": "1",
             "overall": "1",
+            "region": {
+                "sphere": "coded units (low..high -> -1..+1)",
+                "constraints": "natural units",
+            },
         }
 
     def _document(self) -> dict[str, Any]:
@@ -1666,8 +1680,13 @@ class DoeOptimum(Outcome):
             "feasible_fraction": opt.feasible_fraction,
             "n_evaluations": opt.n_evaluations,
             "steps": opt.steps,
+            "objective": opt.objective,
+            "region": opt.region,
             "level": self.level,
             "intervals": self.intervals,
+            "adequacy": opt.adequacy,
+            "start": opt.start,
+            "basin": opt.basin,
             "warnings": list(opt.warnings),
         }
         if self.robustness is not None:
@@ -1683,6 +1702,11 @@ class DoeOptimum(Outcome):
         units = p.units
         factor_rows = []
         for name, value in opt.factors.items():
+            if name in p.levels:
+                factor_rows.append(
+                    [name, str(value), units.get(name, ""), ", ".join(p.levels[name])]
+                )
+                continue
             low, high = p.factors[name]
             step = p.steps.get(name)
             span = f"{fmt_number(low)}..{fmt_number(high)}" + (
@@ -1709,10 +1733,29 @@ class DoeOptimum(Outcome):
                     fmt_number(opt.desirability[name], 4) if name in opt.desirability else DASH,
                 ]
             )
+        for name, goal in p.spec.categorical.items():
+            if name in opt.desirability:
+                response_rows.append(
+                    [
+                        name,
+                        str(opt.factors.get(name, DASH)),
+                        "",
+                        DASH,
+                        DASH,
+                        "categorical "
+                        + ", ".join(f"{k} {fmt_number(v)}" for k, v in goal.values.items()),
+                        fmt_number(opt.desirability[name], 4),
+                    ]
+                )
+        pessimistic = (
+            f", the {lvl} prediction bounds' desirability (pessimistic)"
+            if opt.objective == "pessimistic"
+            else ""
+        )
         out: list[Any] = [
             Table(
                 f"Recommended setting: composite desirability D = {fmt_number(opt.overall, 4)} "
-                f"({opt.method})",
+                f"({opt.method}{pessimistic})",
                 ["factor", "setting", "unit", "allowed"],
                 factor_rows,
             ),
@@ -1733,18 +1776,66 @@ class DoeOptimum(Outcome):
             )
         return out
 
+    def region_text(self) -> str:
+        """The search region in words: ``box; sphere of radius 1.5 (coded); v + 100*f <= 40``."""
+        from honed.doe._format import fmt_number
+
+        region = self.optimum.region or {}
+        parts = ["factor box" if region.get("box", True) else "no factor box"]
+        if region.get("sphere") is not None:
+            rho = float(region["sphere"])
+            radius = self.sphere_radius()
+            at = f", the optimum at {fmt_number(radius, 6)}" if radius is not None else ""
+            parts.append(f"sphere of radius {fmt_number(rho)} in coded units{at}")
+        parts += [f"{c} (natural units)" for c in region.get("constraints", [])]
+        return "search region: " + "; ".join(parts)
+
+    def sphere_radius(self) -> float | None:
+        """The optimum's distance from the centre in coded units (``low..high -> ±1``), or
+        None when the region has no sphere."""
+        if (self.optimum.region or {}).get("sphere") is None:
+            return None
+        total = 0.0
+        for name, (low, high) in self.problem.factors.items():
+            coded = (float(self.optimum.factors[name]) - 0.5 * (low + high)) / (0.5 * (high - low))
+            total += coded * coded
+        return math.sqrt(total)
+
+    def _setting_text(self, factors: Mapping[str, Any]) -> str:
+        units = self.problem.units
+        return ", ".join(
+            f"{k} = {v}"
+            if isinstance(v, str)
+            else f"{k} = {v:.4g}" + (f" {units[k]}" if units.get(k) else "")
+            for k, v in factors.items()
+        )
+
+    def adequacy_lines(self) -> list[str]:
+        """One line per fitted model that drives the optimum: lack-of-fit p, predicted R²."""
+        from honed.doe._format import fmt_number, fmt_p
+
+        out = []
+        for name, a in self.optimum.adequacy.items():
+            verdict = "adequate" if a.get("adequate") else "NOT adequate"
+            out.append(
+                f"model of {name}: lack-of-fit p {fmt_p(a.get('lack_of_fit_p'))}, predicted R² "
+                f"{fmt_number(a.get('pred_r_squared'), 4)}: {verdict}"
+            )
+        return out
+
     def summary(self) -> str:
         from honed.doe._format import render_text
 
         opt = self.optimum
         lines: list[Any] = self.recommendation()
-        lines.append(f"feasible fraction of the box (screening): {opt.feasible_fraction:.4g}")
+        lines.append(self.region_text())
+        lines.extend(self.adequacy_lines())
+        lines.append(f"feasible fraction of the region (screening): {opt.feasible_fraction:.4g}")
         for i, alt in enumerate(opt.alternatives, 1):
-            where = ", ".join(
-                f"{k} = {v:.4g}{(' ' + self.problem.units[k]) if self.problem.units.get(k) else ''}"
-                for k, v in alt.factors.items()
+            basin = f" (basin of {alt.basin} starts)" if alt.basin else ""
+            lines.append(
+                f"alternative {i}: D = {alt.overall:.4f} at {self._setting_text(alt.factors)}{basin}"
             )
-            lines.append(f"alternative {i}: D = {alt.overall:.4f} at {where}")
         lines.extend(f"warning: {w}" for w in opt.warnings)
         text = render_text(lines)
         if self.robustness is not None:
@@ -1803,7 +1894,8 @@ def _optimum_intervals(
     """CI and PI of each fitted response at a setting (rsm's predict_response)."""
     from honed.doe.rsm import predict_response
 
-    point = {n: [float(factors[n])] for n in problem.factors}
+    point: dict[str, list[Any]] = {n: [float(factors[n])] for n in problem.factors}
+    point.update({n: [str(factors[n])] for n in problem.levels if n in factors})
     out: dict[str, dict[str, Any]] = {}
     for name, model in problem.fits.items():
         if model.df_residual <= 0:
@@ -1891,6 +1983,33 @@ def _check_setting_sd(setting_sd: Mapping[str, float], factors: Sequence[str]) -
     return out
 
 
+def _spec_options(
+    loaded: OptimizationSpec, level: float | None, strict: bool, objective: str | None
+) -> tuple[float, bool, str, dict[str, Any]]:
+    """Level, strictness, objective and the optimizer's keyword options of a spec.
+
+    Only the size options the spec sets are passed on: the core's own defaults
+    (:func:`honed.doe.optimize.optimize_desirability`) are the tuned ones.
+    """
+    opts = loaded.options
+    lvl = float(opts.get("level", 0.95) if level is None else level)
+    if not 0.0 < lvl < 1.0:
+        raise InputError(f"--level must be a confidence level between 0 and 1; got {level!r}")
+    goal = str(opts.get("objective", "mean") if objective is None else objective)
+    from honed.io.doe import SPEC_OBJECTIVES
+
+    if goal not in SPEC_OBJECTIVES:
+        raise InputError(
+            f"objective {goal!r} is not supported; choose " + " or ".join(SPEC_OBJECTIVES)
+        )
+    sizes: dict[str, Any] = {
+        key: int(opts[key])
+        for key in ("n_alternatives", "n_screen", "n_starts", "n_candidates")
+        if key in opts
+    }
+    return lvl, bool(strict or opts.get("strict", False)), goal, sizes
+
+
 def optimize(
     spec: PathLike | OptimizationSpec | Any,
     *,
@@ -1900,14 +2019,18 @@ def optimize(
     scheduler: Any = None,
     progress: Progress | None = None,
     title: str = "",
-    level: float = 0.95,
+    level: float | None = None,
+    strict: bool = False,
+    objective: str | None = None,
 ) -> DoeOptimum:
     """Maximize the composite desirability of a spec; optionally test the optimum's robustness.
 
     Parameters
     ----------
     spec : path-like, Traversable or OptimizationSpec
-        The spec (TOML, DESIGN.md "Optimization spec") or one already read.
+        The spec (TOML, docs/doe.md) or one already read: factors (numeric, or text with
+        levels and a categorical goal), responses with goals, the ``[region]`` (sphere in
+        coded units, linear constraints in natural units) and ``[options]``.
     robustness : int
         Monte Carlo trials re-evaluating the optimum and up to five alternatives under
         ``setting_sd`` noise and the fitted coefficients' uncertainty (0: off, else >= 2).
@@ -1922,8 +2045,14 @@ def optimize(
         Progress of the robustness trials.
     title : str
         Heading of the optimum in a report (default: the spec path).
-    level : float
-        Confidence level of the intervals of the fitted responses at the optimum [-].
+    level : float, optional
+        Confidence level of the intervals at the optimum and of the pessimistic bounds [-]
+        (default: the spec's ``[options] level``, else 0.95).
+    strict : bool
+        Refuse a fitted model driving the optimum with lack-of-fit p < 0.05 or negative
+        predicted R² (also when the spec sets ``strict = true``); else it is a warning.
+    objective : {"mean", "pessimistic"}, optional
+        Overrides the spec's ``[options] objective``.
 
     Returns
     -------
@@ -1932,13 +2061,14 @@ def optimize(
     Raises
     ------
     InputError
-        A bad spec (see :func:`honed.io.doe.load_optimization_spec`), bad robustness options.
+        A bad spec (see :func:`honed.io.doe.load_optimization_spec`), bad robustness options,
+        an inadequate model when strict.
+    DegenerateError
+        No setting in the region meets every goal.
     """
     from honed.doe.optimize import optimize_desirability
     from honed.io.doe import OptimizationSpec, load_optimization_spec
 
-    if not 0.0 < float(level) < 1.0:
-        raise InputError(f"--level must be a confidence level between 0 and 1; got {level!r}")
     if robustness < 0 or robustness == 1:
         raise InputError(f"--robustness must be 0 (off) or at least 2 trials; got {robustness}")
     loaded = spec if isinstance(spec, OptimizationSpec) else load_optimization_spec(spec)
@@ -1947,19 +2077,36 @@ def optimize(
         raise InputError(
             f"the spec has no response with a goal; {needs} needs at least one ({loaded.path})"
         )
+    lvl, strict_on, goal, sizes = _spec_options(loaded, level, strict, objective)
+    if robustness and loaded.levels:
+        raise InputError(
+            f"--robustness works on numeric factors only; the spec ({loaded.path}) has the text "
+            f"factor {next(iter(loaded.levels))!r} (fix its level in the data or leave "
+            "--robustness out)"
+        )
     sd = _check_setting_sd(setting_sd or {}, list(loaded.factors))
     problem = build_problem(loaded)
-    opts = loaded.options
-    best = optimize_desirability(
-        problem.factors,
-        problem.responses,
-        problem.goals,
-        steps=problem.steps,
-        n_alternatives=int(opts.get("n_alternatives", 5)),
-        n_screen=int(opts.get("n_screen", 4096)),
-        n_starts=int(opts.get("n_starts", 8)),
-        rng=int(opts.get("seed", 0)),
-    )
+    try:
+        best = optimize_desirability(
+            problem.factors,
+            problem.responses,
+            {**problem.goals, **loaded.categorical},
+            region=loaded.region,
+            steps=problem.steps,
+            levels=loaded.levels or None,
+            objective=goal,
+            level=lvl,
+            strict=strict_on,
+            units=problem.units,
+            rng=int(loaded.options.get("seed", 0)),
+            **sizes,
+        )
+    except InputError as exc:
+        text = str(exc).replace(
+            "pass strict=False to accept it",
+            "leave out --strict (and strict = true in [options]) to accept it with a warning",
+        )
+        raise InputError(f"spec file {loaded.path}: {text}") from None
     robust = None
     if robustness:
         robust = _robustness(
@@ -1976,8 +2123,8 @@ def optimize(
         optimum=best,
         robustness=robust,
         title=title,
-        level=level,
-        intervals=_optimum_intervals(problem, best.factors, level),
+        level=lvl,
+        intervals=_optimum_intervals(problem, best.factors, lvl),
     )
 
 
