@@ -1845,6 +1845,27 @@ class DoeOptimum(Outcome):
     def report_sections(self, *, progress: Progress | None = None) -> list[Section]:
         return [self.optimum_section(level=2)]
 
+    def held_responses(self) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
+        """The response functions of the numeric factors, with each text factor held at the
+        optimum's level (for profiles and contour slices)."""
+        p, opt = self.problem, self.optimum
+        if not p.levels:
+            return p.responses
+        names = list(p.factors)
+        at = {t: str(opt.factors[t]) for t in p.levels}
+
+        def holding(fit: Any) -> Callable[[np.ndarray], np.ndarray]:
+            def evaluate(x: np.ndarray) -> np.ndarray:
+                x = np.atleast_2d(np.asarray(x, dtype=float))
+                columns: dict[str, Any] = {n: x[:, j] for j, n in enumerate(names)}
+                columns.update({t: [v] * x.shape[0] for t, v in at.items()})
+                wanted = [*fit.factor_names, *fit.categorical]
+                return np.asarray(fit.evaluate({k: columns[k] for k in wanted if k in columns}))
+
+            return evaluate
+
+        return {n: holding(p.fits[n]) if n in p.fits else fn for n, fn in p.responses.items()}
+
     def optimum_section(self, *, level: int = 3, title: str | None = None) -> Section:
         """Optimum, alternatives, contour overlays of factor pairs and the desirability profile."""
         from honed.doe._format import render_text
@@ -1854,11 +1875,11 @@ class DoeOptimum(Outcome):
 
         p, opt = self.problem, self.optimum
         names = list(p.factors)
-        prof = profile_desirability(opt.factors, p.factors, p.responses, p.goals)
+        held = self.held_responses()
+        point = {n: opt.factors[n] for n in names}
+        prof = profile_desirability(point, p.factors, held, p.goals)
         pairs = [(names[i], names[i + 1]) for i in range(0, len(names) - 1, 2)][:3]
-        slices = [
-            slice_desirability(opt.factors, p.factors, p.responses, p.goals, pair) for pair in pairs
-        ]
+        slices = [slice_desirability(point, p.factors, held, p.goals, pair) for pair in pairs]
         section = optimum_section(
             opt,
             profile=prof,
