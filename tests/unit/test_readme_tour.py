@@ -46,10 +46,6 @@ def test_every_tour_command_runs_as_written(
     assert "SHA-256" in report and "PLT-B" in report and "Verdict: pass" in report
 
 
-#: Areas whose option help is another helper's (doeface owns the doe verbs' text).
-OTHERS = ("doe",)
-
-
 def test_every_help_line_is_a_whole_sentence() -> None:
     import typer
 
@@ -62,8 +58,6 @@ def test_every_help_line_is_a_whole_sentence() -> None:
         for name, verb in verbs.items():
             line = verb.get_short_help_str(limit=80)  # what `honed AREA --help` lists
             assert line.endswith(".") and not line.endswith("..."), (area, name, line)
-            if area in OTHERS:
-                continue
             for param in verb.params:
                 if getattr(param, "hidden", False):  # removed or deprecated spellings
                     continue

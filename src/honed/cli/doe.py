@@ -128,7 +128,10 @@ ReduceMethodOption = Annotated[
 ]
 LevelOption = Annotated[
     float,
-    typer.Option("--level", help="Confidence level of intervals and critical values (0 to 1)."),
+    typer.Option(
+        "--level",
+        help="The confidence level of the intervals and critical values, between 0 and 1.",
+    ),
 ]
 SepOption = Annotated[
     str | None,
@@ -648,7 +651,8 @@ def optimize_cmd(
         Path,
         typer.Argument(
             metavar="SPEC.toml",
-            help="The optimization spec: factors, responses and goals (TOML, docs/doe.md).",
+            help="The optimization spec (TOML, docs/doe.md): factors, responses with goals, "
+            "an optional [region] (sphere, linear constraints) and [options].",
         ),
     ],
     robustness: Annotated[
