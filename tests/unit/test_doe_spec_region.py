@@ -385,3 +385,21 @@ def test_cli_strict_and_spec_errors_are_one_line(run, tmp_path: Path) -> None:
     bad = _spec(tmp_path, LINEAR + "[region]\nsphere = 0\n", "bad.toml")
     code, _, err = run(["doe", "optimize", str(bad)])
     assert code == 1 and "bad.toml, [region]: sphere must be a radius > 0" in err
+
+
+def test_report_draws_the_region_with_units_and_readable_labels(tmp_path: Path) -> None:
+    from honed.report.doe import contour_label
+    from honed.report.html import Figure
+
+    # 2831.7 at 3 significant digits was "MRR=2.83e+03": every integer digit is kept
+    assert contour_label("MRR", 2831.7, "mm^3/min") == "MRR = 2832 mm^3/min"
+    assert contour_label("Ra", 0.4, "µm") == "Ra = 0.4 µm"
+    assert contour_label("y", 3.5e20) == "y = 3.5e+20"
+    spec = _spec(
+        tmp_path, LINEAR + '[region]\nsphere = 0.8\nconstraints = ["x1 + 0.1*x2 <= 1.5"]\n'
+    )
+    section = doe.optimize(spec).optimum_section()
+    figures = [b for b in section.blocks if isinstance(b, Figure)]
+    overlay = figures[0]
+    assert "dashed: the search region" in overlay.caption
+    assert "x2 [mm]" in overlay.svg and "x1" in overlay.svg

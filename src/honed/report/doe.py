@@ -625,13 +625,102 @@ def _profile_figure(profile: DesirabilityProfile, units: Mapping[str, str] | Non
     )
 
 
+def contour_label(name: str, value: float, unit: str = "") -> str:
+    """A contour line's label: ``MRR = 2832 mm^3/min``, ``Ra = 0.4 µm`` (at least four
+    significant digits, every integer digit kept: no ``2.83e+03``).
+
+    Examples
+    --------
+    >>> contour_label("MRR", 2831.7, "mm^3/min"), contour_label("Ra", 0.4, "µm")
+    ('MRR = 2832 mm^3/min', 'Ra = 0.4 µm')
+    >>> contour_label("T", 12345.6), contour_label("y", 0.000123456)
+    ('T = 12346', 'y = 0.0001235')
+    """
+    from honed.doe._format import fmt_number
+
+    v = float(value)
+    digits = 4
+    if np.isfinite(v) and 1 <= abs(v) < 1e6:
+        digits = max(4, int(np.floor(np.log10(abs(v)))) + 1)
+    text = fmt_number(v, digits)
+    if "e" in text and np.isfinite(v) and 1e-4 <= abs(v) < 1e6:
+        text = f"{v:.{max(0, digits - 1 - int(np.floor(np.log10(abs(v)))))}f}".rstrip("0")
+        text = text.rstrip(".")
+    return f"{name} = {text}" + (f" {unit}" if unit else "")
+
+
+def _region_lines(
+    ax: Any,
+    sl: DesirabilitySlice,
+    region: Mapping[str, Any] | None,
+    bounds: Mapping[str, tuple[float, float]] | None,
+) -> bool:
+    """Draw the region's sphere (its section through the slice plane) and its factor
+    constraints as dashed lines; True when something was drawn."""
+    if not region:
+        return False
+    from honed.doe.optimize import parse_constraint
+
+    names = list(sl.point)
+    a, b = sl.pair
+    lo = {a: float(sl.x[0]), b: float(sl.y[0])}
+    hi = {a: float(sl.x[-1]), b: float(sl.y[-1])}
+    drawn = False
+    rho = region.get("sphere")
+    if rho is not None and bounds:
+        rest = 0.0
+        for n in names:
+            if n in sl.pair:
+                continue
+            low, high = bounds[n]
+            rest += ((sl.point[n] - 0.5 * (low + high)) / (0.5 * (high - low))) ** 2
+        r2 = float(rho) ** 2 - rest
+        if r2 > 0:
+            t = np.linspace(0.0, 2.0 * np.pi, 181)
+            mid = {n: 0.5 * (lo[n] + hi[n]) for n in sl.pair}
+            half = {n: 0.5 * (hi[n] - lo[n]) for n in sl.pair}
+            r = np.sqrt(r2)
+            ax.plot(
+                mid[a] + half[a] * r * np.cos(t),
+                mid[b] + half[b] * r * np.sin(t),
+                color="k",
+                linestyle="--",
+                linewidth=0.9,
+            )
+            drawn = True
+    for text in region.get("constraints", []):
+        try:
+            con = parse_constraint(str(text), names)
+        except Exception:  # a constraint on responses: its feasibility shows in the shading
+            continue
+        ca, cb = con.factors.get(a, 0.0), con.factors.get(b, 0.0)
+        bound = con.bound - sum(c * sl.point[n] for n, c in con.factors.items() if n not in sl.pair)
+        if ca == 0.0 and cb == 0.0:
+            continue
+        if abs(cb) >= abs(ca):
+            xs = np.array([lo[a], hi[a]])
+            ys = (bound - ca * xs) / cb
+        else:
+            ys = np.array([lo[b], hi[b]])
+            xs = (bound - cb * ys) / ca
+        ax.plot(xs, ys, color="#aa3377", linestyle="--", linewidth=0.9)
+        drawn = True
+    ax.set_xlim(lo[a], hi[a])
+    ax.set_ylim(lo[b], hi[b])
+    return drawn
+
+
 def _slice_figure(
-    slices: Sequence[DesirabilitySlice], units: Mapping[str, str] | None = None
+    slices: Sequence[DesirabilitySlice],
+    units: Mapping[str, str] | None = None,
+    region: Mapping[str, Any] | None = None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
 ) -> Figure:
     units = units or {}
     fig, axes = new_figure(len(slices), 1, width=3.3 * len(slices), height=3.2)
     axes = np.atleast_1d(axes)
     colors = ["#4477aa", "#ee6677", "#228833", "#ccbb44", "#66ccee", "#aa3377"]
+    drawn = False
     for ax, sl in zip(axes, slices, strict=True):
         X, Y = np.meshgrid(sl.x, sl.y)
         if sl.feasible.any():
@@ -650,8 +739,9 @@ def _slice_figure(
                 ax.clabel(
                     cs,
                     fontsize=6,
-                    fmt=lambda v, n=name, u=unit: f"{n}={v:.3g}" + (f" {u}" if u else ""),
+                    fmt=lambda v, n=name, u=unit: contour_label(n, v, u),
                 )
+        drawn |= _region_lines(ax, sl, region, bounds)
         ax.plot(sl.point[sl.pair[0]], sl.point[sl.pair[1]], marker="*", color="k", markersize=9)
         ax.set_xlabel(_label(sl.pair[0], units.get(sl.pair[0], "")))
         ax.set_ylabel(_label(sl.pair[1], units.get(sl.pair[1], "")))
@@ -659,7 +749,12 @@ def _slice_figure(
     return Figure(
         figure_to_svg(fig),
         caption="Contour overlay at the optimum (other factors held): goal limits of each "
-        "response; green = every goal acceptable (D > 0); star = optimum",
+        "response; green = every goal acceptable (D > 0); star = optimum"
+        + (
+            "; dashed: the search region (black: the sphere's section, purple: linear constraints)"
+            if drawn
+            else ""
+        ),
     )
 
 
@@ -672,10 +767,12 @@ def optimum_section(
     title: str = "Optimum",
     units: Mapping[str, str] | None = None,
     recommendation: str | None = None,
+    factors: Mapping[str, tuple[float, float]] | None = None,
 ) -> Section:
     """The optimum, its alternatives, the response equations, contours and profile.
 
-    ``units`` (factor and response name -> unit) label the tables and axes;
+    ``units`` (factor and response name -> unit) label the tables and axes; ``factors``
+    (name -> (low, high)) codes the sphere of the optimum's region for the contour overlay;
     ``recommendation`` is the shop-terms text of the optimum (settings with units, predicted
     responses with their intervals), shown instead of the optimizer's own summary.
     """
@@ -695,7 +792,7 @@ def optimum_section(
     if sources:
         blocks.append(Pre("\n".join(f"{k} = {v}" for k, v in sources.items())))
     if slices:
-        blocks.append(_slice_figure(slices, units))
+        blocks.append(_slice_figure(slices, units, optimum.region, factors))
     if profile is not None:
         blocks.append(_profile_figure(profile, units))
     return Section(title, blocks, level=3)

@@ -1888,6 +1888,7 @@ class DoeOptimum(Outcome):
             title=title or self.title or p.spec.path,
             units=p.units,
             recommendation=render_text(self.recommendation()),
+            factors=p.factors,
         )
         if level == 3:
             return section
