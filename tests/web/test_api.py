@@ -221,6 +221,66 @@ def test_optimize_of_fitted_responses_and_edited_goals(
     assert "weight = 2.0" in text.text and 'model = ["' in text.text
 
 
+def test_region_and_new_goals_reach_the_optimizer(
+    client: Any, paper_workspace: dict[str, Any]
+) -> None:
+    """A sphere, a linear constraint, a box and a piecewise goal set on the page go through
+    the spec text to the optimizer: the page's optimum is honed doe optimize of the spec it
+    downloads, the sphere stays within its radius 2 and the constraint holds."""
+    import math
+
+    from honed.workflows import doe
+    from tests.tolerances import DOE_SPEC_REGION_ATOL
+
+    wid = paper_workspace["workspace"]
+    study = client.post("/api/doe/spec", json={"workspace": wid, "file": SPEC}).json()
+    settings = _settings(study, wid)
+    for f in settings["factors"]:
+        f["step"] = None  # the continuous optimum
+    goals = {r["name"]: r for r in settings["responses"]}
+    goals["T"]["goal"] = {"goal": "box", "low": 8.0, "high": 30.0}
+    goals["Ra"]["goal"] = {"goal": "piecewise", "points": [[0.2, 1.0], [0.5, 0.6], [0.8, 0.0]]}
+    settings["region"] = {"sphere": 2.0, "constraints": ["v + 100*f <= 40"], "box": True}
+    got = client.post("/api/doe/optimize", json=settings)
+    assert got.status_code == 200, got.text
+    doc = got.json()
+    assert doc["region"] == {"box": True, "sphere": 2.0, "constraints": ["v + 100*f <= 40"]}
+    x = doc["factors"]
+    coded = [
+        (2 * x[f["name"]] - f["high"] - f["low"]) / (f["high"] - f["low"]) for f in study["factors"]
+    ]
+    assert math.sqrt(sum(c * c for c in coded)) <= 2.0 + DOE_SPEC_REGION_ATOL
+    assert x["v"] + 100 * x["f"] <= 40 + DOE_SPEC_REGION_ATOL
+    assert doc["desirability"]["T"] == 1.0  # inside the box
+    text = client.post("/api/doe/spec.toml", json=settings).text
+    assert '[region]\nsphere = 2.0\nconstraints = ["v + 100*f <= 40"]' in text
+    assert "points = [[0.2, 1.0], [0.5, 0.6], [0.8, 0.0]]" in text
+    assert "n_screen" not in text and "n_starts" not in text  # the optimizer's own defaults
+    spec = _inputs(client, paper_workspace) / "region-page.toml"
+    spec.write_text(text, encoding="utf-8")
+    try:
+        ctx = _quiet()
+        want = doe.optimize(spec).payload()
+        ctx.__exit__(None, None, None)
+        back = client.post("/api/doe/spec", json={"workspace": wid, "file": spec.name}).json()
+    finally:
+        spec.unlink()
+    assert doc["overall"] == pytest.approx(want["overall"], rel=1e-12)
+    assert back["region"] == doc["region"]  # a spec's region shows on the page
+    ra = next(r for r in back["responses"] if r["name"] == "Ra")
+    assert ra["goal"]["points"] == [[0.2, 1.0], [0.5, 0.6], [0.8, 0.0]]
+
+
+def test_bad_region_is_one_message(client: Any, paper_workspace: dict[str, Any]) -> None:
+    wid = paper_workspace["workspace"]
+    study = client.post("/api/doe/spec", json={"workspace": wid, "file": SPEC}).json()
+    settings = _settings(study, wid)
+    settings["region"] = {"constraints": ["v * f <= 4"]}
+    got = client.post("/api/doe/optimize", json=settings)
+    assert got.status_code == 422
+    assert "[region]" in got.json()["detail"] and "is not linear" in got.json()["detail"]
+
+
 def test_bad_goal_is_one_message(client: Any, paper_workspace: dict[str, Any]) -> None:
     wid = paper_workspace["workspace"]
     study = client.post("/api/doe/spec", json={"workspace": wid, "file": SPEC}).json()

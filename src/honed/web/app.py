@@ -217,13 +217,16 @@ class SpecRequest(_Model):
 
 
 class Goal(_Model):
-    goal: Literal["maximize", "minimize", "target", "none"] = "none"
+    goal: Literal["maximize", "minimize", "target", "box", "piecewise", "none"] = "none"
     low: float | None = None
     high: float | None = None
     target: float | None = None
     shape: float = 1.0
     shape_high: float = 1.0
     weight: float = 1.0
+    points: list[tuple[float, float]] | None = Field(
+        None, max_length=50, description="[y, d] pairs of a piecewise goal"
+    )
 
 
 class FactorSetting(_Model):
@@ -245,10 +248,26 @@ class ResponseSetting(_Model):
 
 
 class Options(_Model):
+    """``[options]`` of the spec; a size left out keeps the optimizer's own default."""
+
     seed: int = Field(0, ge=0, le=2**31)
     n_alternatives: int = Field(5, ge=0, le=20)
-    n_screen: int = Field(4096, ge=16, le=65536)
-    n_starts: int = Field(8, ge=1, le=64)
+    n_screen: int | None = Field(None, ge=16, le=65536)
+    n_starts: int | None = Field(None, ge=1, le=64)
+    n_candidates: int | None = Field(None, ge=1, le=1024)
+    objective: Literal["mean", "pessimistic"] | None = None
+    level: float | None = Field(None, gt=0, lt=1)
+    strict: bool | None = None
+
+
+class RegionSetting(_Model):
+    """``[region]`` of the spec: a sphere in coded units, linear constraints in natural units."""
+
+    sphere: float | None = Field(None, gt=0, le=100, description="radius in coded units")
+    constraints: list[Annotated[str, Field(max_length=500)]] = Field(
+        default_factory=list, max_length=20, description='e.g. "v + 100*f <= 40"'
+    )
+    box: bool = True
 
 
 class StateRequest(_Model):
@@ -258,6 +277,7 @@ class StateRequest(_Model):
     factors: list[FactorSetting] = Field(..., min_length=1, max_length=20)
     responses: list[ResponseSetting] = Field(..., min_length=1, max_length=12)
     options: Options = Field(default_factory=lambda: Options.model_validate({}))
+    region: RegionSetting | None = None
     title: Annotated[str, Field(max_length=200)] = ""
 
 
@@ -651,6 +671,7 @@ def create_app(config: ServeConfig | None = None) -> FastAPI:
             [f.model_dump() for f in body.factors],
             [r.model_dump() for r in body.responses],
             options=body.options.model_dump(),
+            region=body.region.model_dump() if body.region is not None else None,
             units_allowed=spec_knows_units(),
             title=body.title or "honed workbench settings",
         )

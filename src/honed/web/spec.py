@@ -39,11 +39,45 @@ def _number(value: Any, where: str) -> str:
     return repr(float(value))
 
 
+#: The goal keys each goal writes (a box has no shape, a piecewise goal takes its range from
+#: its points).
+_KEYS_OF = {
+    "target": _GOAL_KEYS,
+    "box": ("low", "high", "weight"),
+    "piecewise": ("weight",),
+}
+
+
+def _option(key: str, value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return _number(value, f"option {key}")
+    if isinstance(value, str):
+        return _string(value)
+    raise InputError(f"option {key} must be a number, true/false or text; got {value!r}")
+
+
+def _region_lines(region: Mapping[str, Any]) -> list[str]:
+    lines = ["[region]"]
+    if region.get("sphere") is not None:
+        lines.append(f"sphere = {_number(region['sphere'], 'region sphere')}")
+    constraints = [str(c).strip() for c in region.get("constraints") or () if str(c).strip()]
+    if constraints:
+        lines.append("constraints = [" + ", ".join(_string(c) for c in constraints) + "]")
+    if region.get("box") is False:
+        lines.append("box = false")
+    return lines + [""] if len(lines) > 1 else []
+
+
 def spec_toml(
     factors: Sequence[Mapping[str, Any]],
     responses: Sequence[Mapping[str, Any]],
     *,
-    options: Mapping[str, int] | None = None,
+    options: Mapping[str, Any] | None = None,
+    region: Mapping[str, Any] | None = None,
     units_allowed: bool = False,
     title: str = "",
 ) -> str:
@@ -56,9 +90,15 @@ def spec_toml(
     responses : sequence of mapping
         ``name``, ``source`` (``equation`` with ``equation``, or ``fit`` with ``data`` -- a
         file name in the workspace -- and ``terms``), ``goal`` (a mapping with ``goal``,
-        ``low``, ``high``, ``target``, ``shape``, ``shape_high``, ``weight``, or None).
+        ``low``, ``high``, ``target``, ``shape``, ``shape_high``, ``weight`` and, for
+        ``piecewise``, ``points`` -- ``[y, d]`` pairs -- or None).
     options : mapping, optional
-        ``[options]`` (seed, n_alternatives, n_screen, n_starts).
+        ``[options]`` (seed, n_alternatives, n_screen, n_starts, n_candidates: whole numbers;
+        objective: text; level: a number; strict: true/false); None values are left out, so
+        the optimizer's own defaults apply.
+    region : mapping, optional
+        ``[region]``: ``sphere`` (radius in coded units, or None), ``constraints`` (text in
+        natural units, e.g. ``"v + 100*f <= 40"``) and ``box`` (default true).
     units_allowed : bool
         Write ``unit = "..."`` keys (when the spec reader knows them).
     title : str
@@ -97,22 +137,30 @@ def spec_toml(
             lines.append("model = [" + ", ".join(_string(t) for t in terms) + "]")
         goal = r.get("goal")
         if goal and goal.get("goal") not in (None, "none"):
-            lines.append(f"goal = {_string(goal['goal'])}")
-            for key in _GOAL_KEYS:
+            kind = str(goal["goal"])
+            lines.append(f"goal = {_string(kind)}")
+            for key in _KEYS_OF.get(kind, tuple(k for k in _GOAL_KEYS if k != "target")):
                 value = goal.get(key)
-                if value is None or (key == "target" and goal["goal"] != "target"):
+                if value is None:
                     continue
                 lines.append(f"{key} = {_number(value, f'{where} {key}')}")
+            if kind == "piecewise":
+                pairs = [
+                    f"[{_number(y, f'{where} point')}, {_number(d, f'{where} point')}]"
+                    for y, d in goal.get("points") or ()
+                ]
+                lines.append("points = [" + ", ".join(pairs) + "]")
         else:
             lines.append('goal = "none"')
         if units_allowed and r.get("unit"):
             lines.append(f"unit = {_string(r['unit'])}")
         lines.append("")
-    if options:
+    if region:
+        lines += _region_lines(region)
+    chosen = {k: v for k, v in (options or {}).items() if v is not None}
+    if chosen:
         lines.append("[options]")
-        for key, value in options.items():
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise InputError(f"option {key} must be a whole number; got {value!r}")
-            lines.append(f"{_key(str(key))} = {value}")
+        for key, value in chosen.items():
+            lines.append(f"{_key(str(key))} = {_option(str(key), value)}")
         lines.append("")
     return "\n".join(lines)

@@ -160,7 +160,7 @@ def goal_document(goal: DesirabilityGoal | None) -> dict[str, Any] | None:
     """The goal of a response as the browser edits it (``None``: reported, not optimized)."""
     if goal is None:
         return None
-    return {
+    out: dict[str, Any] = {
         "goal": goal.goal,
         "low": goal.low,
         "high": goal.high,
@@ -169,6 +169,9 @@ def goal_document(goal: DesirabilityGoal | None) -> dict[str, Any] | None:
         "shape_high": goal.shape_high,
         "weight": goal.weight,
     }
+    if goal.goal == "piecewise":
+        out["points"] = [[float(y), float(d)] for y, d in goal.points]
+    return out
 
 
 def _polynomial_model(names: Sequence[str], terms: Mapping[tuple[int, ...], float]) -> dict:
@@ -231,6 +234,7 @@ class DoeStudy(Outcome):
     data: str | None = None
     fits: dict[str, DoeFit] = field(default_factory=dict, repr=False)
     warnings: tuple[str, ...] = ()
+    region: dict[str, Any] | None = None
 
     _exclude_from_dict: ClassVar[tuple[str, ...]] = ("fits",)
     _units: ClassVar[dict[str, str]] = {
@@ -367,6 +371,12 @@ def doe_spec_study(
     from honed.workflows.doe import DoeFit, build_problem
 
     loaded = load_optimization_spec(spec)
+    if loaded.levels:
+        raise InputError(
+            f"{Path(loaded.path).name} has the text factor {next(iter(loaded.levels))!r}; the "
+            "profiler "
+            "takes numeric factors only (optimize it with honed doe optimize)"
+        )
     problem = build_problem(loaded)
     names = list(loaded.factors)
     unit_of = dict(units or {})
@@ -412,14 +422,15 @@ def doe_spec_study(
         level=level,
         data=data_file,
         fits=fits,
+        region=loaded.region.describe() if loaded.region is not None else None,
     )
 
 
 def spec_knows_units() -> bool:
     """Whether the spec reader accepts ``unit = "..."`` on factors and responses."""
-    from honed.io import doe as io_doe
+    from honed.io.doe import spec_keys
 
-    return "unit" in getattr(io_doe, "_FACTOR_KEYS", ())
+    return "unit" in spec_keys("factors") and "unit" in spec_keys("responses")
 
 
 # ------------------------------------------------------------------------------------ probe

@@ -147,6 +147,7 @@
       })));
       showFit(fitted[0]);
     }
+    showRegion(study.region);
     buildProfiler(study);
   }
 
@@ -243,13 +244,13 @@
 
   function renderGoals() {
     const p = state.profiler;
-    const head = h("tr", {}, ["response", "goal", "low", "target", "high", "shape", "shape (upper)", "importance"]
-      .map((l, i) => h("th", { class: i < 2 ? "text" : "", text: l })));
+    const head = h("tr", {}, ["response", "goal", "low", "target", "high", "shape", "shape (upper)", "importance", "points y:d"]
+      .map((l, i) => h("th", { class: i < 2 || i === 8 ? "text" : "", text: l })));
     const rows = state.study.responses.map((r) => {
       const g = p.goals[r.name];
       const unit = r.unit ? ` [${r.unit}]` : "";
       const sel = h("select", { dataset: { goal: r.name }, "aria-label": `${r.name} goal` },
-        ["none", "maximize", "minimize", "target"].map((v) => h("option", { value: v, text: v })));
+        ["none", "maximize", "minimize", "target", "box", "piecewise"].map((v) => h("option", { value: v, text: v })));
       sel.value = g.goal || "none";
       const box = (key, fallback) => h("input", { type: "number", step: "any", value: g[key] ?? fallback ?? "",
         dataset: { field: key, response: r.name }, "aria-label": `${r.name} ${key}` });
@@ -257,13 +258,36 @@
         low: box("low"), target: box("target"), high: box("high"),
         shape: box("shape", 1), shape_high: box("shape_high", 1), weight: box("weight", 1),
       };
+      const points = h("input", { type: "text", size: 18, value: pointsText(g.points),
+        placeholder: "0.2:1 0.5:0.6 0.8:0", dataset: { field: "points", response: r.name },
+        "aria-label": `${r.name} points` });
       const tr = h("tr", {}, [h("td", { class: "text", text: r.name + unit }), h("td", { class: "text" }, sel),
-        ...["low", "target", "high", "shape", "shape_high", "weight"].map((k) => h("td", {}, cells[k]))]);
+        ...["low", "target", "high", "shape", "shape_high", "weight"].map((k) => h("td", {}, cells[k])),
+        h("td", { class: "text" }, points)]);
+      const enable = (kind) => {
+        cells.target.disabled = kind !== "target";
+        cells.shape_high.disabled = kind !== "target";
+        for (const k of ["low", "high"]) cells[k].disabled = kind === "none" || kind === "piecewise";
+        cells.shape.disabled = ["none", "box", "piecewise"].includes(kind);
+        cells.weight.disabled = kind === "none";
+        points.disabled = kind !== "piecewise";
+      };
       const sync = () => {
         const goal = { goal: sel.value };
         for (const [k, el] of Object.entries(cells)) goal[k] = el.value === "" ? null : Number(el.value);
         goal.shape = goal.shape ?? 1; goal.shape_high = goal.shape_high ?? 1; goal.weight = goal.weight ?? 1;
-        if (goal.goal !== "none" && goal.low === null && goal.high === null) {
+        if (goal.goal === "piecewise") {
+          goal.points = parsePoints(points.value);
+          goal.low = goal.high = null;
+          if (!goal.points.length) {
+            // sensible default: full d at the current prediction, falling to 0 at ±20 %
+            const y = p.evaluate().responses[r.name].mean;
+            goal.points = [[y * 0.8, 0], [y, 1], [y * 1.2, 0]].map(([a, b]) => [Number(fmt(a, 3).replace("−", "-")), b]);
+            if (goal.points[0][0] > goal.points[2][0]) goal.points.reverse();
+            points.value = pointsText(goal.points);
+          }
+        }
+        if (!["none", "piecewise"].includes(goal.goal) && goal.low === null && goal.high === null) {
           // sensible default: the response's range over the profiler's current traces
           const y = p.evaluate().responses[r.name].mean;
           goal.low = Number(fmt(y * 0.8, 3).replace("−", "-")); goal.high = Number(fmt(y * 1.2, 3).replace("−", "-"));
@@ -271,21 +295,102 @@
           cells.low.value = goal.low; cells.high.value = goal.high;
         }
         const valid = HonedProfile.goalValid(goal);
-        for (const el of Object.values(cells)) el.classList.toggle("invalid", !valid && goal.goal !== "none");
-        cells.target.disabled = goal.goal !== "target";
-        cells.shape_high.disabled = goal.goal !== "target";
-        for (const k of ["low", "high", "shape", "weight"]) cells[k].disabled = goal.goal === "none";
+        for (const el of [...Object.values(cells), points]) el.classList.toggle("invalid", !valid && goal.goal !== "none");
+        enable(goal.goal);
         p.setGoal(r.name, goal);
-        status($("opt-status"), valid ? "" : `${r.name}: the goal needs low < high (and low < target < high)`, valid ? "" : "error");
+        const need = goal.goal === "piecewise"
+          ? "at least two points y:d with distinct y and d between 0 and 1"
+          : "low < high (and low < target < high)";
+        status($("opt-status"), valid ? "" : `${r.name}: the goal needs ${need}`, valid ? "" : "error");
+        drawContour();
       };
       sel.addEventListener("change", sync);
-      for (const el of Object.values(cells)) el.addEventListener("change", sync);
-      cells.target.disabled = g.goal !== "target";
-      cells.shape_high.disabled = g.goal !== "target";
-      for (const k of ["low", "high", "shape", "weight"]) cells[k].disabled = (g.goal || "none") === "none";
+      for (const el of [...Object.values(cells), points]) el.addEventListener("change", sync);
+      enable(g.goal || "none");
       return tr;
     });
     $("goals-table").replaceChildren(h("thead", {}, head), h("tbody", {}, rows));
+  }
+
+  function pointsText(points) {
+    return (points || []).map(([y, d]) => `${y}:${d}`).join(" ");
+  }
+
+  // "0.2:1 0.5:0.6, 0.8:0" -> [[0.2, 1], [0.5, 0.6], [0.8, 0]] (an unreadable pair: NaN, refused).
+  function parsePoints(text) {
+    return text.trim().split(/[\s,;]+/).filter(Boolean).map((pair) => {
+      const [y, d] = pair.split(":");
+      return [Number(y), d === undefined ? NaN : Number(d)];
+    });
+  }
+
+  // The region as the spec writes it (null: the factor ranges only).
+  function region() {
+    const sphere = $("region-sphere").value.trim();
+    const constraints = $("region-constraints").value.split("\n").map((c) => c.trim()).filter(Boolean);
+    const box = $("region-box").checked;
+    if (!sphere && !constraints.length && box) return null;
+    return { sphere: sphere ? Number(sphere) : null, constraints, box };
+  }
+
+  function showRegion(r) {
+    $("region-sphere").value = r && r.sphere !== null && r.sphere !== undefined ? r.sphere : "";
+    $("region-constraints").value = r ? (r.constraints || []).join("\n") : "";
+    $("region-box").checked = r ? r.box !== false : true;
+  }
+
+  // A linear (or any arithmetic) side of a constraint, evaluated for the contour: numbers,
+  // names (factors in natural units, responses), + - * / ** ^ and parentheses.  The server
+  // reads the same text with honed's whitelist parser; this only draws it.
+  function compileSide(text) {
+    const tokens = text.match(/\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|[A-Za-z_]\w*|\*\*|[-+*/^()]|\S/g) || [];
+    let i = 0;
+    const peek = () => tokens[i];
+    const take = () => tokens[i++];
+    function primary() {
+      const t = take();
+      if (t === undefined) throw new Error("incomplete");
+      if (t === "(") { const e = sum(); if (take() !== ")") throw new Error("missing )"); return e; }
+      if (t === "-") { const e = power(); return (v) => -e(v); }
+      if (t === "+") return power();
+      if (/^[\d.]/.test(t)) { const c = Number(t); return () => c; }
+      if (/^[A-Za-z_]/.test(t)) return (v) => { if (!(t in v)) throw new Error(`unknown ${t}`); return v[t]; };
+      throw new Error(`unexpected ${t}`);
+    }
+    function power() {
+      const base = primary();
+      if (peek() === "**" || peek() === "^") { take(); const e = power(); return (v) => Math.pow(base(v), e(v)); }
+      return base;
+    }
+    function product() {
+      let e = power();
+      while (peek() === "*" || peek() === "/") {
+        const op = take(), a = e, b = power();
+        e = op === "*" ? (v) => a(v) * b(v) : (v) => a(v) / b(v);
+      }
+      return e;
+    }
+    function sum() {
+      let e = product();
+      while (peek() === "+" || peek() === "-") {
+        const op = take(), a = e, b = product();
+        e = op === "+" ? (v) => a(v) + b(v) : (v) => a(v) - b(v);
+      }
+      return e;
+    }
+    const e = sum();
+    if (i !== tokens.length) throw new Error("trailing text");
+    return e;
+  }
+
+  // g(values) <= 0 inside: "lhs <= rhs" -> lhs - rhs, "lhs >= rhs" -> rhs - lhs; null if unreadable.
+  function compileConstraint(text) {
+    const m = text.match(/^(.*?)(<=|>=|=<|=>|<|>)(.*)$/);
+    if (!m) return null;
+    try {
+      const lhs = compileSide(m[1]), rhs = compileSide(m[3]);
+      return m[2].includes("<") ? (v) => lhs(v) - rhs(v) : (v) => rhs(v) - lhs(v);
+    } catch (e) { return null; }
   }
 
   function settings() {
@@ -304,6 +409,8 @@
           goal: g && g.goal !== "none" ? g : null,
         };
       }),
+      region: region(),
+      options: { objective: $("objective").value, strict: $("strict").checked || null },
     };
   }
 
@@ -328,6 +435,31 @@
       const tbl = table(cols, rows, { onclick: (r) => state.profiler.setPoint(r.factors) });
       $("alternatives").replaceChildren(h("h3", { text: "Optimum and distinct alternatives (click a row to move the sliders)" }),
         h("div", { class: "scroll-x" }, tbl));
+      const responses = Object.keys(opt.responses);
+      const unitOf = (opt.units && opt.units.responses) || {};
+      const pct = `${Math.round((opt.level || 0.95) * 100)}%`;
+      const iv = opt.intervals || {};
+      const span = (pair) => (pair ? `${fmt(pair[0], 5)} … ${fmt(pair[1], 5)}` : "—");
+      const predicted = table([
+        { label: "response", text: true, value: (n) => n + (unitOf[n] ? ` [${unitOf[n]}]` : "") },
+        { label: "predicted", value: (n) => fmt(opt.responses[n], 5) },
+        { label: `${pct} CI (mean)`, value: (n) => span(iv[n] && iv[n].ci) },
+        { label: `${pct} PI (one part)`, value: (n) => span(iv[n] && iv[n].pi) },
+        { label: "d", value: (n) => (n in opt.desirability ? fmt(opt.desirability[n], 4) : "—") },
+      ], responses);
+      $("alternatives").append(h("h3", { text: "Predicted responses at the optimum" }),
+        h("div", { class: "scroll-x", id: "optimum-intervals" }, predicted));
+      const facts = [];
+      const reg = opt.region || {};
+      if (reg.sphere !== null && reg.sphere !== undefined) facts.push(`sphere of radius ${fmt(reg.sphere, 4)} (coded units)`);
+      for (const c of reg.constraints || []) facts.push(`${c} (natural units)`);
+      if (reg.box === false) facts.push("factor ranges not enforced");
+      if (opt.objective === "pessimistic") facts.push(`objective: D of the ${pct} prediction bounds`);
+      for (const [n, a] of Object.entries(opt.adequacy || {})) {
+        facts.push(`model of ${n}: lack-of-fit p ${pval(a.lack_of_fit_p)}, predicted R² ${num(a.pred_r_squared, 4)}` +
+          (a.adequate ? "" : " (not adequate)"));
+      }
+      if (facts.length) $("alternatives").append(h("ul", { class: "facts", id: "optimum-region" }, facts.map((t) => h("li", { text: t }))));
       const warn = h("ul", { class: "messages" });
       messages(warn, opt.warnings);
       $("alternatives").append(warn);
@@ -368,6 +500,9 @@
       for (const r of withGoal) resp[r.name].push(rows[r.name]);
     }
     const which = $("cz").value;
+    const reg = region();
+    const outside = regionMask(reg, base, ix, iy, xs, ys, resp, withGoal);
+    if (outside) for (let j = 0; j < n; j++) for (let i = 0; i < n; i++) if (outside.mask[j][i]) D[j][i] = 0;
     let traces;
     if (which) {
       const Z = [];
@@ -407,10 +542,49 @@
         }
       });
     }
+    if (outside) traces.push(...outside.lines);
     traces.push({ x: [base[ix]], y: [base[iy]], mode: "markers", name: "profiler setting",
       marker: { color: "#b3261e", size: 10, symbol: "x" } });
     const ux = fx.unit ? ` [${fx.unit}]` : "", uy = fy.unit ? ` [${fy.unit}]` : "";
     plot(el, traces, { height: 460, xaxis: { title: { text: fx.name + ux } }, yaxis: { title: { text: fy.name + uy } } });
+  }
+
+  // The region on the contour grid: mask[j][i] true outside it; dashed lines at its boundary
+  // (the sphere's section through the profiler setting, each constraint's zero line).
+  function regionMask(reg, base, ix, iy, xs, ys, resp, withGoal) {
+    if (!reg) return null;
+    const factors = state.study.factors;
+    const coded = (k, v) => (2 * v - (factors[k].high + factors[k].low)) / (factors[k].high - factors[k].low);
+    const n = xs.length;
+    const mask = ys.map(() => xs.map(() => false));
+    const lines = [];
+    const fields = [];
+    if (reg.sphere) {
+      let rest = 0;
+      factors.forEach((f, k) => { if (k !== ix && k !== iy) rest += coded(k, base[k]) ** 2; });
+      fields.push({ name: `sphere ρ = ${fmt(reg.sphere, 4)}`, color: "#222",
+        g: (x, y) => coded(ix, x) ** 2 + coded(iy, y) ** 2 + rest - reg.sphere ** 2 });
+    }
+    for (const text of reg.constraints || []) {
+      const g = compileConstraint(text);
+      if (!g) { status($("region-status"), `constraint ${text}: not readable here (the optimizer still checks it)`, "error"); continue; }
+      fields.push({ name: text, color: "#8a1c7c", g: (x, y, j, i) => {
+        const values = {};
+        factors.forEach((f, k) => { values[f.name] = k === ix ? x : k === iy ? y : base[k]; });
+        for (const r of withGoal) values[r.name] = resp[r.name][j][i];
+        try { return g(values); } catch (e) { return NaN; }
+      } });
+    }
+    for (const field of fields) {
+      const Z = ys.map((y, j) => xs.map((x, i) => field.g(x, y, j, i)));
+      if (Z.every((row) => row.every((v) => Number.isNaN(v)))) continue;
+      Z.forEach((row, j) => row.forEach((v, i) => { if (v > 0) mask[j][i] = true; }));
+      lines.push({ type: "contour", x: xs, y: ys, z: Z, showscale: false, name: field.name,
+        contours: { coloring: "lines", start: 0, end: 0, size: 1, showlabels: false },
+        colorscale: [[0, field.color], [1, field.color]], line: { width: 1.6, dash: "dash" },
+        hoverinfo: "skip", showlegend: false });
+    }
+    return { mask, lines };
   }
 
   // ---- downloads ---------------------------------------------------------------------------
@@ -441,6 +615,9 @@
     $("optimize").addEventListener("click", optimize);
     $("draw-contour").addEventListener("click", drawContour);
     for (const id of ["cx", "cy", "cz"]) $(id).addEventListener("change", drawContour);
+    for (const id of ["region-sphere", "region-constraints", "region-box"]) {
+      $(id).addEventListener("change", () => { status($("region-status"), ""); if (state.profiler) drawContour(); });
+    }
     $("dl-spec").addEventListener("click", dlSpec);
     $("dl-settings").addEventListener("click", dlSettings);
     $("dl-report").addEventListener("click", dlReport);

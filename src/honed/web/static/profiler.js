@@ -60,10 +60,26 @@ const HonedProfile = (() => {
 
   function clip01(u) { return u < 0 ? 0 : u > 1 ? 1 : u; }
 
-  // Derringer-Suich desirability (Eqs. 9-12 of Subhas et al.), as honed.doe.desirability.
+  // Piecewise-linear d through sorted (y, d) points, the end values carried (R's dArb).
+  function piecewise(points, y) {
+    const pts = points.slice().sort((a, b) => a[0] - b[0]);
+    if (y <= pts[0][0]) return pts[0][1];
+    for (let i = 1; i < pts.length; i++) {
+      if (y <= pts[i][0]) {
+        const [x0, d0] = pts[i - 1], [x1, d1] = pts[i];
+        return d0 + ((d1 - d0) * (y - x0)) / (x1 - x0);
+      }
+    }
+    return pts[pts.length - 1][1];
+  }
+
+  // Derringer-Suich desirability (Eqs. 9-12 of Subhas et al.), the box (dBox) and the
+  // piecewise-linear (dArb) goals, as honed.doe.desirability.
   function desirability(goal, y) {
     if (!goal || !goal.goal || goal.goal === "none") return null;
+    if (goal.goal === "piecewise") return piecewise(goal.points, y);
     const lo = goal.low, hi = goal.high, s = goal.shape ?? 1, t = goal.shape_high ?? 1;
+    if (goal.goal === "box") return y >= lo && y <= hi ? 1 : 0;
     if (goal.goal === "maximize") return Math.pow(clip01((y - lo) / (hi - lo)), s);
     if (goal.goal === "minimize") return Math.pow(clip01((hi - y) / (hi - lo)), s);
     const tg = goal.target;
@@ -85,6 +101,13 @@ const HonedProfile = (() => {
   function goalValid(g) {
     if (!g || g.goal === "none") return true;
     const ok = (v) => typeof v === "number" && Number.isFinite(v);
+    if (g.goal === "piecewise") {
+      const pts = g.points || [];
+      if (pts.length < 2 || !(g.weight > 0)) return false;
+      if (!pts.every((p) => p.length === 2 && ok(p[0]) && ok(p[1]) && p[1] >= 0 && p[1] <= 1)) return false;
+      const xs = pts.map((p) => p[0]).sort((a, b) => a - b);
+      return xs.every((x, i) => i === 0 || x > xs[i - 1]);
+    }
     if (!ok(g.low) || !ok(g.high) || !(g.low < g.high)) return false;
     if (!(g.shape > 0) || !(g.shape_high > 0) || !(g.weight > 0)) return false;
     if (g.goal === "target" && !(ok(g.target) && g.low < g.target && g.target < g.high)) return false;
