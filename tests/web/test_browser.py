@@ -129,6 +129,44 @@ def test_optimize_reaches_the_optimizers_D(page: PageLog, live: str) -> None:
     assert page.errors == []
 
 
+def test_region_and_box_goal_reach_the_optimizer(page: PageLog, live: str, tmp_path: Path) -> None:
+    """A sphere, a linear constraint and a box goal set on the page: the optimum is honed doe
+    optimize of the same spec, the page lists the region and the contour draws its sphere."""
+    from honed.io.doe import paper_spec_path
+    from honed.workflows import doe
+
+    pg = _load_paper(page, live)
+    pg.fill("#region-sphere", "2")
+    pg.fill("#region-constraints", "v + 100*f <= 40")
+    pg.locator("#region-constraints").dispatch_event("change")
+    pg.select_option('[data-goal="T"]', "box")
+    pg.click("#optimize")
+    pg.wait_for_selector("#optimum-d", state="attached")
+    spec = tmp_path / "g2-region.toml"
+    text = paper_spec_path("II").read_text(encoding="utf-8")
+    text = text.replace('goal = "maximize"\nlow = 5.0', 'goal = "box"\nlow = 5.0', 1)
+    spec.write_text(text + '\n[region]\nsphere = 2.0\nconstraints = ["v + 100*f <= 40"]\n')
+    ctx = _quiet()
+    try:
+        want = doe.optimize(spec).to_dict()
+    finally:
+        ctx.__exit__(None, None, None)
+    assert want["desirability"]["T"] == 1.0  # the box goal, not the maximize ramp
+    assert_shown(pg.inner_text('[data-pred="D"]'), want["overall"], D_DIGITS)
+    for name, value in want["factors"].items():
+        assert float(pg.locator(f'[data-value="{name}"]').input_value()) == pytest.approx(value)
+    facts = pg.inner_text("#optimum-region")
+    assert "sphere of radius 2 (coded units)" in facts and "v + 100*f <= 40" in facts
+    assert pg.locator("#optimum-intervals tbody tr").count() == len(want["responses"])
+    drawn = pg.evaluate(
+        "() => document.getElementById('contour-plot').data.map((t) => t.name || '')"
+    )
+    assert any(n.startswith("sphere") for n in drawn) and "v + 100*f <= 40" in drawn
+    pg.wait_for_timeout(300)
+    page.shot("doe-region")
+    assert page.errors == []
+
+
 def test_upload_runs_fit_and_profile_with_intervals(
     page: PageLog, live: str, tmp_path: Path
 ) -> None:

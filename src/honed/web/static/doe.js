@@ -238,6 +238,7 @@
     $("cz").replaceChildren(...shown);
     if (!state.profiler.hasGoals()) $("cz").value = study.responses[0].name;
     $("alternatives").replaceChildren();
+    $("optimum-details").replaceChildren();
     status($("opt-status"), state.profiler.hasGoals() ? "" : "give at least one response a goal to optimize");
     drawContour();
   }
@@ -427,11 +428,10 @@
       status($("opt-status"), `optimum D = ${fmt(opt.overall, 4)} (${opt.method}, ${secs} s); the sliders moved there`, "ok");
       $("optimum-d")?.remove();
       $("opt-status").append(h("span", { id: "optimum-d", class: "hidden", text: String(opt.overall) }));
-      const names = state.study.factors.map((f) => f.name);
       const rows = [Object.assign({ label: "optimum" }, opt)].concat(
         opt.alternatives.map((a, i) => Object.assign({ label: `alternative ${i + 1}` }, a)));
       const cols = [{ label: "", text: true, value: (r) => r.label }, { label: "D", value: (r) => fmt(r.overall, 4) }]
-        .concat(names.map((n) => ({ label: n, value: (r) => fmt(r.factors[n], 5) })));
+        .concat(state.study.factors.map((f) => ({ label: f.name + (f.unit ? ` [${f.unit}]` : ""), value: (r) => fmt(r.factors[f.name], 5) })));
       const tbl = table(cols, rows, { onclick: (r) => state.profiler.setPoint(r.factors) });
       $("alternatives").replaceChildren(h("h3", { text: "Optimum and distinct alternatives (click a row to move the sliders)" }),
         h("div", { class: "scroll-x" }, tbl));
@@ -447,7 +447,7 @@
         { label: `${pct} PI (one part)`, value: (n) => span(iv[n] && iv[n].pi) },
         { label: "d", value: (n) => (n in opt.desirability ? fmt(opt.desirability[n], 4) : "—") },
       ], responses);
-      $("alternatives").append(h("h3", { text: "Predicted responses at the optimum" }),
+      $("optimum-details").replaceChildren(h("h3", { text: "Predicted responses at the optimum" }),
         h("div", { class: "scroll-x", id: "optimum-intervals" }, predicted));
       const facts = [];
       const reg = opt.region || {};
@@ -459,7 +459,7 @@
         facts.push(`model of ${n}: lack-of-fit p ${pval(a.lack_of_fit_p)}, predicted R² ${num(a.pred_r_squared, 4)}` +
           (a.adequate ? "" : " (not adequate)"));
       }
-      if (facts.length) $("alternatives").append(h("ul", { class: "facts", id: "optimum-region" }, facts.map((t) => h("li", { text: t }))));
+      if (facts.length) $("optimum-details").append(h("ul", { class: "facts", id: "optimum-region" }, facts.map((t) => h("li", { text: t }))));
       const warn = h("ul", { class: "messages" });
       messages(warn, opt.warnings);
       $("alternatives").append(warn);
