@@ -387,6 +387,7 @@ def test_cli_strict_and_spec_errors_are_one_line(run, tmp_path: Path) -> None:
     assert code == 1 and "bad.toml, [region]: sphere must be a radius > 0" in err
 
 
+@pytest.mark.slow  # matplotlib renders two figures (~1 s)
 def test_report_draws_the_region_with_units_and_readable_labels(tmp_path: Path) -> None:
     from honed.report.doe import contour_label
     from honed.report.html import Figure
@@ -403,3 +404,15 @@ def test_report_draws_the_region_with_units_and_readable_labels(tmp_path: Path) 
     overlay = figures[0]
     assert "dashed: the search region" in overlay.caption
     assert "x2 [mm]" in overlay.svg and "x1" in overlay.svg
+
+
+def test_the_docs_sphere_example_runs_as_printed(tmp_path: Path) -> None:
+    # docs/doe.md, "Worked example": the spec on the page, the D and setting it prints
+    page = (Path(__file__).parents[2] / "docs" / "doe.md").read_text(encoding="utf-8")
+    block = page.split("<!-- sphere-example -->", 1)[1].split("```toml\n", 1)[1].split("```")[0]
+    best = doe.optimize(_spec(tmp_path, block, "sphere.toml"))
+    x = best.optimum.factors
+    assert f"composite desirability D = {best.optimum.overall:.4g} (continuous)" in page
+    assert f"v         {x['v']:.6g}   m/min" in page
+    assert best.sphere_radius() == pytest.approx(1.5, abs=DOE_SPEC_REGION_ATOL)
+    assert x["v"] + 100 * x["f"] == pytest.approx(28.0, abs=DOE_SPEC_REGION_ATOL)
