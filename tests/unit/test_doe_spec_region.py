@@ -416,3 +416,19 @@ def test_the_docs_sphere_example_runs_as_printed(tmp_path: Path) -> None:
     assert f"v         {x['v']:.6g}   m/min" in page
     assert best.sphere_radius() == pytest.approx(1.5, abs=DOE_SPEC_REGION_ATOL)
     assert x["v"] + 100 * x["f"] == pytest.approx(28.0, abs=DOE_SPEC_REGION_ATOL)
+
+
+def test_text_factors_are_refused_where_numeric_ones_are_needed(tmp_path: Path) -> None:
+    from honed.workflows.workbench import doe_spec_study
+
+    (tmp_path / "runs.csv").write_text(CATEGORICAL_RUNS)
+    text = (
+        '[factors.x]\nlow = -1.0\nhigh = 1.0\n[factors.tool]\nlevels = ["A", "B"]\n'
+        '[responses.y]\ndata = "runs.csv"\nmodel = "linear"\ngoal = "maximize"\n'
+        "low = 0.0\nhigh = 5.0\n"
+    )
+    spec = _spec(tmp_path, text)
+    with pytest.raises(InputError, match="--robustness works on numeric factors only"):
+        doe.optimize(spec, robustness=10)
+    with pytest.raises(InputError, match="spec.toml has the text factor 'tool'; the profiler"):
+        doe_spec_study(spec)
