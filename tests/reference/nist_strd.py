@@ -33,7 +33,7 @@ import os
 import re
 import warnings
 from dataclasses import dataclass
-from decimal import Decimal, getcontext
+from decimal import Decimal, getcontext, localcontext
 from fractions import Fraction
 from pathlib import Path
 
@@ -45,7 +45,7 @@ ROOT = Path(__file__).resolve().parents[2]
 NAMES = ("Norris", "Pontius", "Longley", "Wampler1", "Wampler2", "Wampler3", "Wampler4",
          "Wampler5", "Filip")  # fmt: skip
 #: Polynomial degree of each set (None: Longley, six linear predictors).
-DEGREE = {"Norris": 1, "Pontius": 2, "Longley": None, "Filip": 10} | {
+DEGREE = {"Norris": 1, "Pontius": 2, "Longley": None, "Filip": 10, "FilipLike": 10} | {
     f"Wampler{i}": 5 for i in range(1, 6)
 }
 #: SHA-256 of NIST's files with "\n" line ends (as read in text mode; SciPy ships Norris so).
@@ -211,6 +211,51 @@ def _generated(name: str) -> StrdSet:
     )
 
 
+#: Filip's certified coefficients B0..B10 as NIST prints them (Filip.dat): the polynomial of the
+#: Filip-conditioned set below.
+FILIP_B = ("-1467.48961422980", "-2772.17959193342", "-2316.37108160893", "-1127.97394098372",
+           "-354.478233703349", "-75.1242017393757", "-10.8753180355343", "-1.06221498588947",
+           "-0.670191154593408E-01", "-0.246781078275479E-02", "-0.402962525080404E-04")  # fmt: skip
+
+
+def _filip_like() -> StrdSet:
+    """A Filip-conditioned set with exact truth, for when NIST's Filip.dat is not beside us.
+
+    82 points x_i = -8.781464495 + 5.6494620950 i / 81 printed to 10 decimals (Filip's x range
+    and size), y = Filip's certified polynomial plus a deterministic residual of Filip's size
+    (0.0033 * sin(7 i), printed to 10 decimals).  The model matrix of the 10th-degree
+    polynomial is then as ill-conditioned as Filip's (condition number of the raw matrix
+    ~1e15); the truth is the exact rational least-squares solution of the printed numbers.
+    """
+    b = [Decimal(v) for v in FILIP_B]
+    xs, ys = [], []
+    q = Decimal("1e-10")
+    with localcontext() as ctx:  # the same digits whatever the caller's context
+        ctx.prec = 50
+        for i in range(82):
+            x = (Decimal("-8.781464495") + Decimal("5.6494620950") * i / 81).quantize(q)
+            y = sum(bk * x**k for k, bk in enumerate(b)) + Decimal(0.0033 * math.sin(7 * i))
+            xs.append(str(x))
+            ys.append(str(y.quantize(q)))
+    s = StrdSet(
+        name="FilipLike",
+        source="generated (Filip-conditioned, exact truth)",
+        y_text=tuple(ys),
+        x_text=tuple((x,) for x in xs),
+        coef=(),
+        sd=(),
+    )
+    beta, sd = exact_solution(s)
+    return StrdSet(
+        name=s.name,
+        source=s.source,
+        y_text=s.y_text,
+        x_text=s.x_text,
+        coef=tuple(float(v) for v in beta),
+        sd=tuple(float(v) for v in sd),
+    )
+
+
 def _longley_statsmodels() -> StrdSet | None:
     try:
         import statsmodels.datasets.longley as mod
@@ -260,7 +305,7 @@ def available_sets() -> list[StrdSet]:
     longley = _longley_statsmodels()
     if longley is not None:
         out.append(longley)
-    out += [_generated("Wampler1"), _generated("Wampler2")]
+    out += [_generated("Wampler1"), _generated("Wampler2"), _filip_like()]
     return out
 
 

@@ -43,8 +43,10 @@ def table():
 
 
 def test_every_set_is_available_as_known_truth() -> None:
-    # At least the sets the test environment ships (Norris, Longley, Wampler1-2) run in CI.
+    # At least the sets the test environment ships (Norris, Longley, Wampler1-2, FilipLike) or
+    # NIST's nine files run in CI.
     assert {"Norris", "Longley", "Wampler1", "Wampler2"} <= set(IDS)
+    assert {"Filip", "FilipLike"} & set(IDS)
 
 
 @pytest.mark.parametrize("coding", ["raw", "coded"])
@@ -68,12 +70,11 @@ def test_honed_precision_does_not_depend_on_the_coding(table) -> None:
 
 
 def test_filip_tenth_degree_polynomial(table) -> None:
-    rows = [r for r in table if r["set"] == "Filip"]
-    if not rows:
-        pytest.skip(
-            "NIST's Filip.dat is not beside the repository (shared/reference/nist-strd/ or "
-            "$HONED_NIST_STRD_DIR); see tests/reference/data/README.md"
-        )
+    # NIST's Filip.dat where it is beside the repository, else the Filip-conditioned generated
+    # set (same size, x range, polynomial and raw condition number ~1e15; exact truth), on
+    # which numpy.linalg.lstsq on the raw matrix keeps 0 digits, as on Filip itself.
+    rows = [r for r in table if r["set"] in ("Filip", "FilipLike")]
+    assert len(rows) == 11
     for r in rows:
         for key in ("honed raw coef", "honed coded coef", "honed raw SE", "honed coded SE"):
             assert r[key] >= tol.STRD_FILIP_MIN_LRE, (r["term"], key)
