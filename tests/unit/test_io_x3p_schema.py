@@ -11,14 +11,13 @@ Two checks instead:
    show it rejects what the schema rejects, among them honed 0.1's integer file with missing
    points (``ValidPointsLink`` without ``MD5ChecksumValidPoints``, the invalid output of
    issue 17).
-2. When the official schemas are at hand (``HONED_X3P_XSD_DIR`` names a folder holding
-   ``iso5436_2_2007.xsd`` and ``iso5436_2_2020.xsd``): the same files and controls validated
-   by xmlschema (MIT) against them; skipped otherwise.
+2. By hand, when the official schemas are at hand: ``python -m tests.unit.test_io_x3p_schema
+   DIR`` (DIR holding ``iso5436_2_2007.xsd`` and ``iso5436_2_2020.xsd``) validates the same
+   files and controls with xmlschema (MIT) against them (:func:`check_official_schema`).
 """
 
 from __future__ import annotations
 
-import os
 import re
 import xml.etree.ElementTree as ET
 import zipfile
@@ -333,20 +332,38 @@ def test_structure_rejects_what_the_schema_rejects(
     assert any("DataType" in e for e in STRUCTURE["2020"].errors(OLD_HONED_INT16))
 
 
-XSD_DIR = os.environ.get("HONED_X3P_XSD_DIR", "")
+def check_official_schema(xsd_dir: Path) -> list[str]:
+    """Validate every output and control against the official schemas (a manual check).
 
+    The official schemas are LGPL and not vendored, so this is not a test that CI runs (it
+    could only skip there): run ``python -m tests.unit.test_io_x3p_schema DIR`` with DIR
+    holding ``iso5436_2_2007.xsd`` and ``iso5436_2_2020.xsd`` (docs/x3p.md says where they come
+    from).  Returns the problems found; empty when all outputs are valid and all controls
+    rejected.
+    """
+    import tempfile
 
-@pytest.mark.skipif(
-    not (XSD_DIR and Path(XSD_DIR, "iso5436_2_2007.xsd").is_file()),
-    reason="official ISO 5436-2 schemas not provided (HONED_X3P_XSD_DIR)",
-)
-def test_official_schema(outputs: dict[tuple[str, str, str, bool], bytes]) -> None:
-    xmlschema = pytest.importorskip("xmlschema")
+    import xmlschema  # dev tool for this manual check (MIT)
+
     schemas = {
-        r: xmlschema.XMLSchema(Path(XSD_DIR, f"iso5436_2_{r}.xsd")) for r in ("2007", "2020")
+        r: xmlschema.XMLSchema(Path(xsd_dir, f"iso5436_2_{r}.xsd")) for r in ("2007", "2020")
     }
+    problems = []
+    with tempfile.TemporaryDirectory() as tmp:
+        outputs = _outputs(Path(tmp))
     for key, xml in outputs.items():
         errors = [str(e.reason) for e in schemas[key[2]].iter_errors(xml.decode())]
-        assert errors == [], (key, errors)
+        if errors:
+            problems.append(f"{key}: {errors}")
     for name, (revision, xml) in _controls(outputs).items():
-        assert not schemas[revision].is_valid(xml.decode()), name
+        if schemas[revision].is_valid(xml.decode()):
+            problems.append(f"control {name!r} is valid against the {revision} schema")
+    return problems
+
+
+if __name__ == "__main__":  # pragma: no cover - the manual check above
+    import sys
+
+    found = check_official_schema(Path(sys.argv[1]))
+    print("\n".join(found) or "all 48 outputs valid, all 9 controls rejected")
+    sys.exit(1 if found else 0)
