@@ -91,12 +91,10 @@ def test_dev_full_fails_cleanly_and_stays_a_device() -> None:
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
 
 
+@pytest.mark.skipif(os.geteuid() != 0, reason="creating a device node needs root")
 def test_device_node_made_here_is_not_replaced(tmp_path: Path) -> None:
     node = tmp_path / "null"
-    try:
-        os.mknod(node, 0o666 | stat.S_IFCHR, os.makedev(1, 3))  # the /dev/null device
-    except (PermissionError, OSError):
-        pytest.skip("cannot create device nodes here (needs root)")
+    os.mknod(node, 0o666 | stat.S_IFCHR, os.makedev(1, 3))  # the /dev/null device
     _write(node, "<html>")
     assert stat.S_ISCHR(node.stat().st_mode)  # as root it used to become an HTML file
 

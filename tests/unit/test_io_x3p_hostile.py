@@ -243,7 +243,9 @@ def test_x3pio_lets_some_archive_errors_through(tmp_path: Path) -> None:
     try:
         x3pio.read(path)
     except x3pio.X3pError:
-        pytest.skip("x3pio now wraps the error itself")
+        # x3pio now wraps the error itself: honed still refuses the file in one line.
+        _refused(path, r"cannot be read")
+        return
     except OSError as exc:
         assert "Invalid data stream" in str(exc)
     else:
