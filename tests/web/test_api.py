@@ -360,6 +360,9 @@ def test_edge_job_records_are_the_cli_records(client: Any, store_url: str) -> No
     finally:
         ctx.__exit__(None, None, None)
     assert spc.json()["capability"]["cpk"] == pytest.approx(direct["capability"]["cpk"], rel=1e-12)
+    # the same keys as `honed edge radius --store`: the command line finds every file stored
+    again_cli = edge.radius(sorted(space.inputs.glob("*.csv")), store=store_url)
+    assert again_cli.stored == 0
 
 
 def test_cancelled_job_keeps_what_it_finished(client: Any) -> None:

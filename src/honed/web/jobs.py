@@ -11,6 +11,7 @@ line's does.
 from __future__ import annotations
 
 import contextlib
+import inspect
 import json
 import secrets
 import threading
@@ -236,36 +237,40 @@ class Jobs:
         job.status = status
 
     def _record(self, job: EdgeJob) -> dict[str, Any]:
-        from honed.store import Entry, open_store, record_key  # noqa: F401
+        """Store the job's records as ``honed edge radius --store`` does (same keys, options
+        and columns: a rerun from the command line adds nothing)."""
+        from honed.workflows.edge import radius
+        from honed.workflows.store import EdgeRecorder
 
-        entries = []
-        for rec in job.records():
-            digest = rec.get("sha256")
-            if not digest:
-                continue
-            fields = {k: v for k, v in job.fields.items() if v}
-            entries.append(
-                Entry(
-                    result=rec,
-                    input_sha256=str(digest),
-                    options={
-                        k: job.options[k]
-                        for k in ("units", "residual", "method")
-                        if k in job.options
-                    },
-                    fields={"file": rec.get("file"), **fields},
-                )
-            )
-        if not entries:
+        records = [rec for rec in job.records() if rec.get("sha256")]
+        if not records:
             raise InputError("no measured file to store")
-        store = open_store(self.store)
+        defaults = {
+            name: param.default
+            for name, param in inspect.signature(radius).parameters.items()
+            if name in ("units", "method", "residual", "rake_side", "positions_um")
+        }
+        options = {**defaults, **{k: v for k, v in job.options.items() if k in defaults}}
+        recorder = EdgeRecorder.open(
+            self.store,
+            meta={k: v for k, v in job.fields.items() if v},
+            method=options["method"],
+            residual=options["residual"],
+            rake_side=options["rake_side"],
+            units=options["units"],
+            positions_um=options["positions_um"],
+        )
         try:
-            report = store.record_many("edge", entries)
+            for rec in records:
+                recorder.add(rec)
+            recorder.flush()
         finally:
-            close = getattr(store, "close", None)
-            if callable(close):
-                close()
-        return report.to_dict()
+            recorder.target.store.close()
+        return {
+            "store": recorder.url,
+            "inserted": recorder.inserted,
+            "skipped": recorder.skipped,
+        }
 
     def close(self, timeout: float = 10.0) -> None:
         """Cancel every running job and wait for them (keeps what they finished)."""
