@@ -79,7 +79,7 @@ def start_cluster(*, fsync: bool = False) -> tuple[PgCluster, list[str]]:
     pg_bin = find_pg_bin()
     if pg_bin is None:
         message = "PostgreSQL is not installed (initdb not found); `make postgres` installs it"
-        if os.environ.get("CI"):
+        if os.environ.get("CI") or os.environ.get("HONED_PROVISIONED"):
             pytest.fail(message)
         pytest.skip(message)
     if os.geteuid() == 0:

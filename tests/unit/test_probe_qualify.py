@@ -149,7 +149,10 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 @pytest.mark.browser
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed")
+@pytest.mark.skipif(
+    CHROMIUM is None and not os.environ.get("HONED_PROVISIONED"),  # make test installs it
+    reason="headless Chromium is not installed",
+)
 def test_sheet_prints_on_one_a4_page(exp, budget, tmp_path):
     rec = qualify_calibration(exp.calibration, budget=budget, meta=META, created=WHEN,
                               limits=Limits(**{k: 1e9 for k in LIMIT_KEYS}))  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -134,7 +135,10 @@ def _overflows(html: str, tmp_path: Path, width: int) -> bool:
 
 @pytest.mark.browser
 @pytest.mark.slow
-@pytest.mark.skipif(CHROMIUM is None, reason="needs headless Chromium (Debian package chromium)")
+@pytest.mark.skipif(
+    CHROMIUM is None and not os.environ.get("HONED_PROVISIONED"),  # make test installs it
+    reason="needs headless Chromium (Debian package chromium)",
+)
 def test_no_sideways_scrolling_from_360_px(tmp_path: Path) -> None:
     wide = Table([f"column {i}" for i in range(30)], [[1.23456789] * 30] * 3, caption="wide")
     equation = "DIMI = " + " + ".join(f"{i}.2345*v*f" for i in range(80))

@@ -94,7 +94,7 @@ def chromium() -> Iterator[Any]:
     """Debian's Chromium driven by Playwright (never a downloaded browser)."""
     if not os.access(CHROMIUM, os.X_OK):
         message = f"{CHROMIUM} is missing; run `make chromium` (make test does)"
-        if os.environ.get("CI"):
+        if os.environ.get("CI") or os.environ.get("HONED_PROVISIONED"):
             pytest.fail(message)
         pytest.skip(message)
     from playwright.sync_api import sync_playwright
