@@ -36,9 +36,15 @@ DEPRECATED = {
 EXEMPT = {
     # the block grid needs a root seed (an int or SeedSequence); documented there
     ("honed.parallel", "map_chunks"): {"seed"},
-    # probecal's files, still being worked on on their branch (listed for the lead)
+    # the integer seed is part of the result (Experiment.seed, "seeds 0..49" in the tables),
+    # which a Generator could not be: a simulated experiment is named by its seed
     ("honed.probe.simulate", "simulate_experiment"): {"seed"},
     ("honed.probe.simulate", "simulate_tables"): {"seed"},
+    # studies: a root integer mixed with the mode and loss (SeedSequence([seed, mode, loss])),
+    # so that each row of the study tables is reproducible on its own
+    ("honed.probe.reference", "run_known_answer_suite"): {"seed"},
+    ("honed.probe.studies", "run_coverage_study"): {"seed"},
+    ("honed.probe.studies", "run_outlier_study"): {"seed"},
 }
 
 OLD_NAMES = {"seed", "random_state", "confidence", "coverage", "conf_level", "confidence_level"}

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -270,6 +271,15 @@ class ProbeCalibration(Result):
     def residual_data(self) -> ResidualData:
         """Per-reading data for residual plots (see :class:`ResidualData`)."""
         return _residual_data(self)
+
+    def _table_rows(self) -> dict[str, list[dict[str, Any]]]:
+        """``facets`` first (what a calibration is read by), then ``readings`` (one row per
+        reading: facet, residual, leverage, studentized residual, weight)."""
+        tables = Result._table_rows(self)  # (zero-argument super() fails in slots classes)
+        first = {"facets": tables.pop("facets")} if "facets" in tables else {}
+        if "reading_facets" in tables:
+            first["readings"] = tables.pop("reading_facets")
+        return {**first, **tables}
 
     def points(self, quill: ArrayLike, gamma: ArrayLike) -> NDArray[np.float64]:
         """Points measured with this calibration, Eq. (2) [mm]."""
