@@ -432,3 +432,16 @@ def test_text_factors_are_refused_where_numeric_ones_are_needed(tmp_path: Path) 
         doe.optimize(spec, robustness=10)
     with pytest.raises(InputError, match="spec.toml has the text factor 'tool'; the profiler"):
         doe_spec_study(spec)
+
+
+@pytest.mark.slow  # the store (SQLAlchemy) and three optimizations: ~3 s
+def test_store_records_the_region_and_a_new_level(run, tmp_path: Path) -> None:
+    db = f"sqlite:///{tmp_path / 'store.sqlite3'}"
+    spec = _spec(tmp_path, LINEAR + "[region]\nsphere = 0.8\n")
+    for extra in ([], [], ["--level", "0.9"]):  # the same run twice is one record
+        code, _, err = run(["doe", "optimize", str(spec), "--store", db, *extra])
+        assert code == 0, err
+    _, listed, _ = run(["store", "list", "--store", db, "--kind", "doe", "--json"])
+    assert len(json.loads(listed)) == 2
+    _, shown, _ = run(["store", "show", "doe:1", "--store", db, "--json"])
+    assert json.loads(shown)["spec"]["region"] == {"box": True, "sphere": 0.8, "constraints": []}

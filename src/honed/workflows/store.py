@@ -299,14 +299,18 @@ def _adapt(outcome: Any) -> tuple[str, dict[str, Any], dict[str, Any], dict[str,
                 "steps": spec.steps,
                 "responses": outcome.problem.sources,
                 "options": spec.options,
+                "levels": {k: list(v) for k, v in spec.levels.items()},
+                "region": spec.region.describe() if spec.region is not None else None,
             },
             "fits": {name: fit.to_dict() for name, fit in outcome.problem.fits.items()},
             "optimum": document,
         }
         options = {}
+        if outcome.level != 0.95:  # --level changes the intervals: another record
+            options["level"] = outcome.level
         if outcome.robustness is not None:
             robust = outcome.robustness
-            options = {
+            options |= {
                 "robustness": robust.trials,
                 "setting_sd": robust.setting_sd,
                 "seed": robust.seed,
