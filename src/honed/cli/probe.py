@@ -12,6 +12,7 @@ from typing import Annotated
 import typer
 
 from honed.cli._common import (
+    STATE,
     JsonOption,
     QuietOption,
     ReportOption,
@@ -114,23 +115,54 @@ def calibrate(
     measurements_file: Annotated[
         Path,
         typer.Argument(
-            metavar="MEAS.csv", help="PLT readings: CSV with columns facet,qx,qy,qz,gamma [mm]."
+            metavar="MEAS.csv",
+            help="PLT readings: CSV with columns facet,qx,qy,qz,gamma [mm] (on a sphere "
+            "qx,qy,qz,gamma; a facet column is then ignored).",
         ),
     ],
     artifact_file: Annotated[
-        Path,
+        Path | None,
         typer.Option(
             "--artifact",
             metavar="ART.csv",
-            help="Localized artifact: CSV with columns facet,nx,ny,nz,d [1, mm].",
+            help="Artifact: a localized polyhedron (columns facet,nx,ny,nz,d [1, mm]) or a "
+            "reference sphere (one row cx,cy,cz,radius[,u_center,u_radius] [mm]), told apart "
+            "by the header.",
         ),
-    ],
+    ] = None,
+    planes: Annotated[
+        str,
+        typer.Option(
+            "--planes",
+            help="Facet planes: known (from --artifact) or unknown (estimated with the probe "
+            "from the readings, with --reference).",
+        ),
+    ] = "known",
+    references: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--reference",
+            metavar="FILE|gauge:TOP,BASE,LENGTH",
+            help="With --planes unknown: known facets (a facet,nx,ny,nz,d file) or gauge "
+            "blocks (a top,base,length file, or gauge:TOP,BASE,LENGTH for a LENGTH mm block "
+            "wrung to facet BASE whose top face is facet TOP); repeat it for more.",
+        ),
+    ] = None,
     method: Annotated[
-        str, typer.Option("--method", help="Solution: linear (Eqs. 4-9) or unit (|a| = 1).")
+        str,
+        typer.Option("--method", help="Solution: linear (Eqs. 4-9) or unit (|a| = 1)."),
+    ] = "linear",
+    loss: Annotated[
+        str,
+        typer.Option(
+            "--loss",
+            help="Loss: linear (least squares), huber, soft_l1 or tukey (robust; flagged "
+            "readings are named by their data row).",
+        ),
     ] = "linear",
     theta_max: Annotated[
         float | None,
-        typer.Option("--theta-max", metavar="DEG", help="Warn above this approach angle."),
+        typer.Option("--theta-max", metavar="DEG", help="Warn above this approach angle [deg]."),
     ] = None,
     t_reference: Annotated[
         str,
@@ -138,28 +170,77 @@ def calibrate(
             "--t-reference", help="Where t refers to: quill (Eq. 2) or mid (the mean reading)."
         ),
     ] = "quill",
+    t_nominal: Annotated[
+        str | None,
+        typer.Option(
+            "--t-nominal",
+            metavar="X,Y,Z",
+            help="With --planes unknown: the value of t along the directions the references "
+            "leave undetermined [mm] (default 0,0,0).",
+        ),
+    ] = None,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", metavar="CAL.json", help="Write the calibration JSON."),
+    ] = None,
+    limits: Annotated[
+        Path | None,
+        typer.Option(
+            "--limits",
+            metavar="LIMITS.toml",
+            help="Judge the calibration against these acceptance limits; the verdict goes to "
+            "the JSON (qualification), the report and the store.",
+        ),
+    ] = None,
+    qif: Annotated[
+        Path | None,
+        typer.Option(
+            "--qif",
+            metavar="FILE.qif",
+            help="Write a QIF 3 document of the calibration and its qualification record.",
+        ),
+    ] = None,
+    sheet: Annotated[
+        Path | None,
+        typer.Option(
+            "--sheet",
+            metavar="FILE.html",
+            help="Write the one-page qualification sheet (HTML, prints on one A4 page).",
+        ),
     ] = None,
     store: StoreOption = None,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
-    """Calibrate a PLT probe (t, a) from readings on a localized polyhedron."""
+    """Calibrate a PLT probe (t, a) on a localized polyhedron, a reference sphere or unknown planes."""
     from honed.workflows import probe
 
+    nominal = None if t_nominal is None else parse_vector(t_nominal, name="--t-nominal")
+    refs = list(references or [])
     target = open_recording(store)
     with running() as caught:
         result = probe.calibrate(
             measurements_file,
             artifact=artifact_file,
+            planes=planes,
+            reference=[r if r.startswith(probe.GAUGE_PREFIX) else Path(r) for r in refs],
             method=method,
+            loss=loss,
             theta_max_deg=theta_max,
             t_reference=t_reference,
+            t_nominal=nominal,
             output=output,
+            limits=limits,
+            meta=STATE.meta,
+            qif=qif,
+            sheet=sheet,
         )
-        stored = record(result, target, inputs=[measurements_file, artifact_file])
+        files = [
+            measurements_file,
+            artifact_file,
+            *(Path(r) for r in refs if not r.startswith(probe.GAUGE_PREFIX)),
+        ]
+        stored = record(result, target, inputs=files)
     emit(result, json_output=json_output, report=report, warnings=caught)
     show_stored(stored)
 

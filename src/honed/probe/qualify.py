@@ -364,11 +364,19 @@ def qualify_calibration(
         basis = (
             "k = 2 × the Type A standard errors of the fit only (no Type B terms: give a budget)"
         )
+        if cal.artifact == "sphere":  # its covariance holds the centre's and radius' terms
+            basis = (
+                "k = 2 × the standard uncertainties of the sphere calibration (readings, sphere "
+                "centre and certified radius; no CMM or temperature terms)"
+            )
         warnings.append(
             "U comes from the fit's standard errors only (no CMM, temperature or artifact "
             "terms): build a GUM budget (budget_calibration) for a complete U"
         )
     theta = max((f.approach_angle_deg for f in cal.facets), default=float("nan"))
+    per_reading = getattr(cal, "approach_angles_deg", None)  # a sphere: one angle per reading
+    if not cal.facets and per_reading is not None and len(per_reading):
+        theta = float(np.max(per_reading))
     values: dict[str, float | None] = {
         "max_expanded_t_um": float(np.max(u_t)) * 1e3,
         "max_expanded_scale": float(u_scale),

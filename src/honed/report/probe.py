@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -25,8 +26,11 @@ __all__ = [
     "calibration_section",
     "experiment_sections",
     "localization_section",
+    "outlier_table",
     "performance_section",
+    "qualification_section",
     "qualification_sheet",
+    "studentized_figure",
     "validation_section",
     "validation_uncertainty_section",
     "write_qualification_sheet",
@@ -45,24 +49,144 @@ PAPER_TABLES: dict[str, dict[str, tuple[float, float, float]]] = {
 
 
 def _residual_figure(cal: ProbeCalibration, measurements: Measurements) -> Figure:
+    sphere = cal.artifact == "sphere"
     fig, ax = new_figure(width=6.4, height=3.4)
-    for f in np.unique(measurements.facet):
-        sel = measurements.facet == f
+    groups = [None] if sphere else [int(f) for f in np.unique(measurements.facet)]
+    for f in groups:
+        sel = np.ones(measurements.n_points, bool) if f is None else measurements.facet == f
         ax.plot(
             measurements.gamma[sel],
             cal.residuals[sel] * 1e3,
             "o",
             markersize=3,
-            label=f"facet {int(f)}",
+            label="sphere" if f is None else f"facet {f}",
         )
     ax.axhline(0.0, color="0.5", linewidth=0.8)
     ax.set_xlabel("reading γ [mm]")
     ax.set_ylabel("residual δ [µm]")
     ax.legend(fontsize=7)
+    what = (
+        "r_i = |P_q + t + γ a − c| − R (orthogonal distance to the sphere)"
+        if sphere
+        else "δ_ij = n_j·(P_q + t + γ a) − d_j (Eq. 4) per facet"
+    )
+    return Figure(figure_to_svg(fig), caption=f"Calibration residuals {what}.")
+
+
+def studentized_figure(cal: ProbeCalibration) -> Figure:
+    """Studentized residual of every reading against its data row, with the outlier limit.
+
+    Flagged readings are drawn as red crosses and labelled with their data row (the
+    ``index`` of ``outliers``).
+    """
+    data = cal.residual_data()
+    fig, ax = new_figure(width=6.4, height=3.2)
+    keep = ~data.flagged
+    ax.plot(data.index[keep], data.studentized[keep], "o", markersize=3, color="#1f5fa8",
+            label="reading")  # fmt: skip
+    if np.any(data.flagged):
+        ax.plot(data.index[data.flagged], data.studentized[data.flagged], "x", markersize=7,
+                markeredgewidth=1.6, color="#b3261e", label="flagged outlier")  # fmt: skip
+        for i, z in zip(data.index[data.flagged], data.studentized[data.flagged], strict=True):
+            if np.isfinite(z):
+                ax.annotate(str(int(i)), (float(i), float(z)), textcoords="offset points",
+                            xytext=(4, 4), fontsize=7, color="#b3261e")  # fmt: skip
+    if np.isfinite(data.critical):
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * data.critical, color="#b3261e", linestyle="--", linewidth=0.9,
+                       label="outlier limit" if sign > 0 else None)  # fmt: skip
+    ax.axhline(0.0, color="0.5", linewidth=0.8)
+    ax.set_xlabel("reading (data row of the readings file)")
+    ax.set_ylabel("studentized residual [1]")
+    ax.legend(fontsize=7)
+    limit = (
+        f"±{data.critical:.3g}, the Bonferroni limit at α = {cal.outlier_alpha:g} per calibration"
+        if np.isfinite(data.critical)
+        else "no test possible (no degrees of freedom or exact data)"
+    )
     return Figure(
         figure_to_svg(fig),
-        caption="Calibration residuals δ_ij = n_j·(P_q + t + γ a) − d_j (Eq. 4) per facet.",
+        caption=f"Studentized residuals per reading ({data.statistic or 'externally studentized'}"
+        f"); outlier limit {limit}; flagged readings are red crosses labelled by data row.",
     )
+
+
+def outlier_table(cal: ProbeCalibration) -> Table:
+    """The flagged readings: data row, facet, residual [µm], studentized, leverage, weight."""
+    sphere = cal.artifact == "sphere"
+    return Table(
+        ["data row", "facet", "residual [µm]", "studentized [1]", "leverage [1]", "weight [1]"],
+        [
+            [
+                o.index,
+                "-" if sphere or o.facet is None else o.facet,
+                o.residual * 1e3,
+                o.studentized,
+                o.leverage,
+                o.weight,
+            ]  # fmt: skip
+            for o in cal.outliers
+        ],
+        caption=(
+            f"Readings flagged by the outlier test (loss {cal.loss}, α = {cal.outlier_alpha:g}); "
+            "the data row is the 1-based row of the readings file, header not counted."
+        ),
+        digits=4,
+    )
+
+
+def _sphere_block(cal: Any) -> KeyValues:
+    u_c = np.sqrt(np.clip(np.diag(cal.covariance[3:, 3:] - cal.covariance_readings[3:, 3:]),
+                          0.0, None))  # fmt: skip
+    angles = np.asarray(cal.approach_angles_deg, dtype=float)
+    return KeyValues(
+        {
+            "centre c [mm]": ", ".join(f"{v:.6f}" for v in cal.center),
+            "u(t) from the centre and radius [µm]": ", ".join(f"{v * 1e3:.3g}" for v in u_c),
+            f"radius R [mm] ({cal.radius_mode})": f"{cal.radius:.6f}",
+            "u(R) [µm]": cal.radius_stderr * 1e3,
+            "certified radius [mm]": f"{cal.certified_radius:.6f}",
+            "approach angles [deg]": f"{np.min(angles):.2f} … {np.max(angles):.2f}",
+        },
+        caption="Reference sphere: the centre (touch-probed; t − c is what the readings "
+        "determine, so u(c) adds to u(t)) and the radius used, with standard uncertainties.",
+    )
+
+
+def _planes_blocks(cal: Any) -> list[Block]:
+    rows = [
+        [
+            p.facet,
+            p.role,
+            p.n_points,
+            ", ".join(f"{v:+.7f}" for v in p.normal),
+            ", ".join(f"{v:.2g}" for v in p.normal_stderr),
+            p.offset,
+            p.offset_stderr * 1e3,
+            p.residual_rms * 1e3,
+        ]
+        for p in cal.planes
+    ]
+    blocks: list[Block] = [
+        Table(
+            [
+                "facet",
+                "role",
+                "k",
+                "normal n [1]",
+                "u(n) [1]",
+                "d [mm]",
+                "u(d) [µm]",
+                "rms [µm]",
+            ],  # fmt: skip
+            rows,
+            caption="Facet planes n·x = d estimated with the probe (offsets in the gauge of "
+            "the result: see the gauge freedoms), with standard uncertainties.",
+            digits=9,
+        )
+    ]
+    blocks.extend(Text(f"Gauge: {g}") for g in cal.gauge_freedoms)
+    return blocks
 
 
 def calibration_section(
@@ -72,54 +196,113 @@ def calibration_section(
     title: str = "PLT probe calibration",
     level: int = 2,
 ) -> Section:
-    """Estimates, conditioning, and per-facet residuals and approach angles."""
+    """Estimates with uncertainties, conditioning, the artifact (facets, sphere or fitted
+    planes), residual plots per reading and the outlier table."""
+    t_err = ", ".join("not determined" if not np.isfinite(v) else f"{v * 1e3:.3g}"
+                      for v in cal.t_stderr)  # fmt: skip
+    values: dict[str, Any] = {
+        "artifact": cal.artifact,
+        "method": cal.method,
+        "loss": f"{cal.loss} ({cal.covariance_type} covariance)",
+        "t [mm]": ", ".join(f"{v:.6f}" for v in cal.t),
+        "u(t) [µm]": t_err,
+        "a [1]": ", ".join(f"{v:.8f}" for v in cal.a),
+        "u(a) [1]": ", ".join(f"{v:.2g}" for v in cal.a_stderr),
+        "|a| (scale) [1]": f"{cal.scale:.8f} ± {cal.scale_stderr:.2g}",
+        "residual rms [µm]": cal.residual_rms * 1e3,
+        "readings": cal.n_points,
+        "outliers flagged": len(cal.outliers),
+        "calibration point uncertainty [µm]": cal.point_uncertainty * 1e3,
+        "rank": cal.rank,
+        "κ(G), t at the quill (Sec. 8) [1]": cal.condition_number,
+        "κ(G), t at the mid stand-off [1]": cal.condition_number_mid,
+    }
+    if cal.loss != "linear":
+        values["robust scale σ̂ [µm]"] = cal.robust_scale * 1e3
+    blocks: list[Block] = [
+        KeyValues(values, caption="Calibration parameters (Eq. 2) with standard uncertainties.")
+    ]
+    if cal.artifact == "sphere":
+        blocks.append(_sphere_block(cal))
+    elif cal.artifact == "unknown-planes":
+        blocks.extend(_planes_blocks(cal))
+    if cal.facets:
+        blocks.append(
+            Table(
+                [
+                    "facet",
+                    "k",
+                    "rms [µm]",
+                    "range [µm]",
+                    "approach θ [deg]",
+                    "|n·a| (Eq. 16)",
+                    "γ min [mm]",
+                    "γ max [mm]",
+                ],  # fmt: skip
+                [
+                    [
+                        f.facet,
+                        f.n_points,
+                        f.residual_rms * 1e3,
+                        f.residual_range * 1e3,
+                        f.approach_angle_deg,
+                        f.sensitivity,
+                        f.gamma_min,
+                        f.gamma_max,
+                    ]  # fmt: skip
+                    for f in cal.facets
+                ],
+                caption="Residuals and approach angles θ_j = acos(n_j·(−â)) per facet.",
+                digits=5,
+            )
+        )
+    if measurements is not None:
+        blocks.append(_residual_figure(cal, measurements))
+    if cal.studentized_residuals is not None:
+        blocks.append(studentized_figure(cal))
+    if cal.outliers:
+        blocks.append(outlier_table(cal))
+    else:
+        blocks.append(Text(f"No reading was flagged by the outlier test (loss {cal.loss})."))
+    blocks.extend(Text(f"Warning: {w}") for w in cal.warnings)
+    return Section(title, blocks, level=level)
+
+
+def qualification_section(
+    record: QualificationRecord, *, title: str = "Qualification", level: int = 2
+) -> Section:
+    """The record's identifiers, each limit with pass/fail, and the verdict."""
     blocks: list[Block] = [
         KeyValues(
             {
-                "method": cal.method,
-                "t [mm]": ", ".join(f"{v:.6f}" for v in cal.t),
-                "u(t) [µm]": ", ".join(f"{v * 1e3:.3g}" for v in cal.t_stderr),
-                "a": ", ".join(f"{v:.8f}" for v in cal.a),
-                "u(a)": ", ".join(f"{v:.2g}" for v in cal.a_stderr),
-                "|a| (scale)": f"{cal.scale:.8f} ± {cal.scale_stderr:.2g}",
-                "residual rms [µm]": cal.residual_rms * 1e3,
-                "rank": cal.rank,
-                "κ(G), t at the quill (Sec. 8)": cal.condition_number,
-                "κ(G), t at the mid stand-off": cal.condition_number_mid,
+                **{k: v if v is not None else "-" for k, v in record.identifiers.items()},
+                "created": record.created,
+                "uncertainty basis": record.uncertainty_basis,
+                "verdict": record.verdict,
             },
-            caption="Calibration parameters (Eq. 2) with standard uncertainties.",
-        ),
-        Table(
-            [
-                "facet",
-                "k",
-                "rms [µm]",
-                "range [µm]",
-                "approach θ [deg]",
-                "|n·a| (Eq. 16)",
-                "γ min [mm]",
-                "γ max [mm]",
-            ],
-            [
-                [
-                    f.facet,
-                    f.n_points,
-                    f.residual_rms * 1e3,
-                    f.residual_range * 1e3,
-                    f.approach_angle_deg,
-                    f.sensitivity,
-                    f.gamma_min,
-                    f.gamma_max,
-                ]
-                for f in cal.facets
-            ],
-            caption="Residuals and approach angles θ_j = acos(n_j·(−â)) per facet.",
-            digits=5,
-        ),
+            caption="Qualification record (the sheet of --sheet prints it on one A4 page).",
+        )
     ]
-    if measurements is not None:
-        blocks.append(_residual_figure(cal, measurements))
-    blocks.extend(Text(f"Warning: {w}") for w in cal.warnings)
+    if record.checks:
+        blocks.append(
+            Table(
+                ["limit", "key", "value", "limit value", "unit", "result"],
+                [
+                    [
+                        c.label,
+                        c.key,
+                        c.value,
+                        c.limit,
+                        c.unit,
+                        ("pass" if c.passed else "FAIL") + (f" ({c.note})" if c.note else ""),
+                    ]  # fmt: skip
+                    for c in record.checks
+                ],
+                caption="Each limit of LIMITS.toml: passes when the value is at most the limit.",
+                digits=5,
+            )
+        )
+    blocks.extend(Text(f"Warning: {w}") for w in record.warnings)
     return Section(title, blocks, level=level)
 
 

@@ -13,7 +13,7 @@ import itertools
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -29,14 +29,20 @@ if TYPE_CHECKING:  # pragma: no cover
     from honed.probe.design import DesignSweep, OptimizedDesign
     from honed.probe.localize import Localization, TouchPoints
     from honed.probe.model import Artifact, Measurements
+    from honed.probe.planes import GaugeBlock
+    from honed.probe.qualify import QualificationRecord
     from honed.probe.simulate import Experiment, TableSummary
+    from honed.probe.sphere import SphereArtifact
     from honed.probe.uncertainty import UncertaintyEvaluation
     from honed.probe.validate import Validation
     from honed.report.html import Section
 
 __all__ = [
     "DesignGrid",
+    "GAUGE_PREFIX",
+    "LOSSES",
     "MAX_GRID_DESIGNS",
+    "PLANES",
     "ProbeCalibrationRun",
     "ProbeDesign",
     "ProbeLocalization",
@@ -48,6 +54,7 @@ __all__ = [
     "design",
     "design_grid",
     "localize",
+    "parse_gauge_reference",
     "simulate",
     "uncertainty",
     "validate",
@@ -209,84 +216,518 @@ def localize(
 
 # ---------------------------------------------------------------------------------- calibrate
 
+#: ``planes=`` choices of :func:`calibrate`.
+PLANES = ("known", "unknown")
+#: ``loss=`` choices of :func:`calibrate` (:mod:`honed.probe.robust`).
+LOSSES = ("linear", "huber", "soft_l1", "tukey")
+#: The inline form of a gauge-block reference (``--reference gauge:TOP,BASE,LENGTH``).
+GAUGE_PREFIX = "gauge:"
+
+
+def _artifact_kind(value: Any) -> str:
+    """``"sphere"`` or ``"polyhedron"`` for an artifact path, object or named data."""
+    from honed._validation import is_named_data
+    from honed.probe.sphere import SphereArtifact
+
+    if isinstance(value, SphereArtifact):
+        return "sphere"
+    if isinstance(value, str | os.PathLike):
+        from honed.io.probe import read_probe_artifact
+
+        return "sphere" if isinstance(read_probe_artifact(value), SphereArtifact) else "polyhedron"
+    if is_named_data(value):
+        names = {str(c) for c in (value.keys() if isinstance(value, Mapping) else value.columns)}
+        return "sphere" if {"cx", "cy", "cz", "radius"} <= names else "polyhedron"
+    return "polyhedron"
+
+
+def _sphere(value: PathLike | SphereArtifact | Any) -> SphereArtifact:
+    """A path (read), a SphereArtifact, or a DataFrame / mapping with one row
+    ``cx,cy,cz,radius[,u_center,u_radius]`` matched by name."""
+    from honed._validation import columns_by_name, is_named_data
+    from honed.io.probe import read_sphere_artifact
+    from honed.probe.sphere import make_sphere_artifact
+
+    if isinstance(value, str | os.PathLike):
+        return read_sphere_artifact(value)
+    if not is_named_data(value):
+        return value
+    cols = columns_by_name(
+        value, ("cx", "cy", "cz", "radius"), optional=("u_center", "u_radius"), what="sphere"
+    )
+    rows = len(cols["cx"])
+    if rows != 1:
+        raise InputError(
+            f"sphere artifact data have {rows} rows; give one row cx,cy,cz,radius"
+            "[,u_center,u_radius] for the sphere"
+        )
+    number = {k: float(v[0]) for k, v in cols.items()}
+    return make_sphere_artifact(
+        [number["cx"], number["cy"], number["cz"]],
+        number["radius"],
+        center_stderr=number.get("u_center", 0.0),
+        radius_stderr=number.get("u_radius", 0.0),
+    )
+
+
+def _sphere_measurements(value: PathLike | Measurements | Any) -> Measurements:
+    """Readings on a sphere: a path (read; a ``facet`` column is ignored), Measurements, or a
+    DataFrame / mapping with columns ``qx,qy,qz,gamma`` matched by name."""
+    from honed._validation import columns_by_name, is_named_data
+    from honed.io.probe import read_sphere_measurements
+    from honed.probe.model import make_measurements
+
+    if isinstance(value, str | os.PathLike):
+        return read_sphere_measurements(value)
+    if is_named_data(value):
+        cols = columns_by_name(value, ("qx", "qy", "qz", "gamma"), what="sphere readings")
+        quill = np.column_stack([cols["qx"], cols["qy"], cols["qz"]]).astype(float)
+        return make_measurements(np.zeros(len(quill), np.int64), quill, cols["gamma"].astype(float))
+    return value
+
+
+def parse_gauge_reference(text: str) -> GaugeBlock:
+    """``"gauge:TOP,BASE,LENGTH"`` -> a :class:`~honed.probe.planes.GaugeBlock`.
+
+    TOP and BASE are facet ids of the readings, LENGTH the block's length [mm]: facet TOP is
+    the block's top face, parallel to facet BASE and LENGTH above it.
+
+    Examples
+    --------
+    >>> parse_gauge_reference("gauge:4,1,10")
+    GaugeBlock(top=4, base=1, length=10)
+    """
+    from honed.probe.planes import make_gauge_block
+
+    body = text[len(GAUGE_PREFIX) :] if text.startswith(GAUGE_PREFIX) else text
+    parts = [p.strip() for p in body.split(",")]
+    if len(parts) != 3:
+        raise InputError(
+            f"--reference {text!r} is not gauge:TOP,BASE,LENGTH; write the top facet, the "
+            "facet the block is wrung to and its length in mm, e.g. gauge:4,1,10"
+        )
+    try:
+        length = float(parts[2])
+    except ValueError:
+        raise InputError(
+            f"--reference {text!r}: the gauge block length {parts[2]!r} is not a number; give "
+            "it in mm, e.g. gauge:4,1,10"
+        ) from None
+    try:
+        return make_gauge_block(parts[0], parts[1], length)  # type: ignore[arg-type]
+    except InputError as exc:
+        raise InputError(f"--reference {text!r}: {exc}") from None
+
+
+def _plane_references(values: Sequence[Any]) -> tuple[Artifact | None, list[GaugeBlock]]:
+    """Known facets (merged into one Artifact) and gauge blocks from ``reference=`` items.
+
+    An item is ``"gauge:TOP,BASE,LENGTH"``, a file path (known facets ``facet,nx,ny,nz,d`` or
+    gauge blocks ``top,base,length``, told apart by the header), an Artifact, a GaugeBlock,
+    or a DataFrame / mapping with either set of columns.
+    """
+    from honed._validation import columns_by_name, is_named_data
+    from honed.io.probe import read_plane_reference
+    from honed.probe.model import Artifact as ArtifactType
+    from honed.probe.model import make_artifact
+    from honed.probe.planes import GaugeBlock as Block
+    from honed.probe.planes import make_gauge_block
+
+    known: list[tuple[Artifact, str]] = []
+    blocks: list[GaugeBlock] = []
+    for item in values:
+        if isinstance(item, str) and item.startswith(GAUGE_PREFIX):
+            blocks.append(parse_gauge_reference(item))
+        elif isinstance(item, str | os.PathLike):
+            read = read_plane_reference(item)
+            if isinstance(read, list):
+                blocks.extend(read)
+            else:
+                known.append((read, str(item)))
+        elif isinstance(item, Block):
+            blocks.append(item)
+        elif isinstance(item, ArtifactType):
+            known.append((item, "known facets"))
+        elif is_named_data(item):
+            names = {str(c) for c in (item.keys() if isinstance(item, Mapping) else item.columns)}
+            if {"top", "base", "length"} <= names:
+                cols = columns_by_name(item, ("top", "base", "length"), what="gauge blocks")
+                blocks.extend(
+                    make_gauge_block(int(t), int(b), float(v))
+                    for t, b, v in zip(cols["top"], cols["base"], cols["length"], strict=True)
+                )
+            else:
+                known.append((_artifact(item), "known facets"))
+        else:
+            raise InputError(
+                f"reference {item!r} is neither gauge:TOP,BASE,LENGTH, a file, known facets "
+                "(an Artifact) nor a GaugeBlock; give one of those"
+            )
+    if not known:
+        return None, blocks
+    seen: dict[int, str] = {}
+    for art, source in known:
+        for f in art.facet:
+            if int(f) in seen:
+                raise InputError(
+                    f"known facet {int(f)} is given twice ({seen[int(f)]} and {source}); keep "
+                    "one plane per facet id"
+                )
+            seen[int(f)] = source
+    if len(known) == 1:
+        return known[0][0], blocks
+    with_cov = all(a.covariance is not None for a, _ in known)
+    return (
+        make_artifact(
+            np.concatenate([a.facet for a, _ in known]),
+            np.vstack([a.normal for a, _ in known]),
+            np.concatenate([a.offset for a, _ in known]),
+            covariance=(
+                np.concatenate([a.covariance for a, _ in known])
+                if with_cov
+                else None
+            ),
+        ),
+        blocks,
+    )
+
+
+def _sheet_limits_qif(
+    cal: ProbeCalibration,
+    *,
+    budget: Any,
+    limits: PathLike | None,
+    meta: Mapping[str, str] | None,
+    inputs: Mapping[str, PathLike],
+    master: str,
+    qif: PathLike | None,
+    sheet: PathLike | None,
+) -> QualificationRecord:
+    """The qualification record (with limits), then the QIF document and the sheet."""
+    from honed.io.limits import read_limits
+    from honed.probe.qualify import qualify_calibration
+
+    record = qualify_calibration(
+        cal,
+        budget=budget,
+        limits=read_limits(limits) if limits is not None else None,
+        meta={k: v for k, v in (meta or {}).items() if v},
+        inputs=dict(inputs),
+    )
+    if qif is not None:
+        from honed.io.qif import build_qif, write_qif
+
+        if not np.all(np.isfinite(cal.t_stderr)):
+            raise InputError(
+                f"--qif {qif}: t is not determined in every direction (the unknown-plane "
+                "calibration fixes it along its gauge directions), so it has no uncertainty "
+                "there for QIF; give known facets spanning three directions in --reference, "
+                "or drop --qif"
+            )
+        write_qif(
+            qif,
+            build_qif(calibration=cal, budget=budget, record=record, master_description=master),
+        )
+    if sheet is not None:
+        from honed.report.probe import write_qualification_sheet
+
+        write_qualification_sheet(record, sheet)
+    return record
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ProbeCalibrationRun(Outcome):
-    """A PLT probe calibration (``honed probe calibrate``); ``to_dict()`` is the CAL.json."""
+    """A PLT probe calibration (``honed probe calibrate``); ``to_dict()`` is the CAL.json.
+
+    With limits, meta or a QIF/sheet file, ``qualification`` holds the record (the JSON gains
+    a ``qualification`` key) and its verdict is the run's :attr:`verdict`.
+    """
 
     calibration: ProbeCalibration
     measurements: Measurements
     output: str | None = None
     #: The approach-angle limit the user gave [deg] (the report's verdict), or None.
     theta_max_deg: float | None = None
+    #: The qualification record (``--limits``, ``--qif``, ``--sheet``), or None.
+    qualification: QualificationRecord | None = None
+    #: The GUM budget the record's U comes from (polyhedron, least squares), or None.
+    budget: Any = None
+    #: Files written besides ``output``: ``{"qif": path, "sheet": path}``.
+    files: dict[str, str] = field(default_factory=dict)
+    #: Options that change the result beyond its input files and method (``loss``,
+    #: ``planes``, ``reference``, ``t_nominal`` when not the default): a store record's key.
+    settings: dict[str, Any] = field(default_factory=dict)
     report_title: ClassVar[str] = "honed probe calibrate"
 
     def _document(self) -> dict[str, Any]:
-        return self.calibration.to_dict()
+        out = self.calibration.to_dict()
+        if self.qualification is not None:
+            out["qualification"] = self.qualification.to_dict()
+        if self.files:
+            out["files"] = dict(self.files)
+        return out
 
-    @property
-    def verdict(self) -> str | None:
-        """Every facet's approach angle against ``--theta-max`` (when given)."""
+    def _approach_verdict(self) -> str | None:
         if self.theta_max_deg is None:
             return None
         limit = self.theta_max_deg
-        over = [f for f in self.calibration.facets if f.approach_angle_deg > limit]
+        cal = self.calibration
+        angles = [(f"facet {f.facet}", f.approach_angle_deg) for f in cal.facets]
+        sphere_angles = getattr(cal, "approach_angles_deg", None)
+        if sphere_angles is not None:
+            angles = [(f"reading {i + 1}", float(v)) for i, v in enumerate(sphere_angles)]
+        over = [(name, v) for name, v in angles if v > limit]
         if not over:
-            worst = max(f.approach_angle_deg for f in self.calibration.facets)
-            return f"pass: every facet's approach angle is within θ_max = {limit:g}° (largest {worst:.1f}°)"
-        listed = ", ".join(f"facet {f.facet} {f.approach_angle_deg:.1f}°" for f in over)
-        return f"fail: approach angle above θ_max = {limit:g}° on {listed}"
+            worst = max((v for _, v in angles), default=float("nan"))
+            return f"pass: every approach angle is within θ_max = {limit:g}° (largest {worst:.1f}°)"
+        listed = ", ".join(f"{name} {v:.1f}°" for name, v in over[:10])
+        more = f" and {len(over) - 10} more" if len(over) > 10 else ""
+        return f"fail: approach angle above θ_max = {limit:g}° on {listed}{more}"
+
+    @property
+    def verdict(self) -> str | None:
+        """The qualification verdict against ``--limits`` and the approach angles against
+        ``--theta-max`` (each when given); "fail" when either fails."""
+        parts: list[str] = []
+        record = self.qualification
+        if record is not None and record.verdict in ("pass", "fail"):
+            failed = [c.label for c in record.checks if not c.passed]
+            parts.append(
+                f"{record.verdict}: limits "
+                + (f"not met: {', '.join(failed)}" if failed else f"met ({len(record.checks)})")
+            )
+        angle = self._approach_verdict()
+        if angle is not None:
+            parts.append(angle)
+        if not parts:
+            return None
+        if len(parts) == 1:
+            return parts[0]
+        word = "fail" if any(p.startswith("fail") for p in parts) else "pass"
+        return f"{word}: " + "; ".join(p.split(": ", 1)[1] for p in parts)
 
     def summary(self) -> str:
-        return _written(self.calibration.summary(), "calibration", self.output)
+        text = _written(self.calibration.summary(), "calibration", self.output)
+        record = self.qualification
+        if record is not None:
+            lines = [f"qualification ({record.uncertainty_basis}): verdict {record.verdict}"]
+            for c in record.checks:
+                value = "-" if c.value is None else f"{c.value:.4g}"
+                lines.append(
+                    f"  {c.label}: {value} <= {c.limit:g} {c.unit}: "
+                    f"{'pass' if c.passed else 'FAIL'}"
+                )
+            text += "\n" + "\n".join(lines)
+        for key, label in (("qif", "QIF 3 document"), ("sheet", "qualification sheet")):
+            if key in self.files:
+                text += f"\n{label} written to {self.files[key]}"
+        return text
 
     def report_sections(self, *, progress: Progress | None = None) -> list[Section]:
-        from honed.report.probe import calibration_section
+        from honed.report.probe import (
+            budget_section,
+            calibration_section,
+            qualification_section,
+        )
 
-        return [calibration_section(self.calibration, self.measurements)]
+        sections = [calibration_section(self.calibration, self.measurements)]
+        if self.qualification is not None:
+            sections.append(qualification_section(self.qualification))
+        if self.budget is not None:
+            sections.append(budget_section(self.budget))
+        return sections
 
 
 def calibrate(
-    measurements: PathLike | Measurements,
+    measurements: PathLike | Measurements | Any,
     *,
-    artifact: PathLike | Artifact,
+    artifact: PathLike | Artifact | SphereArtifact | Any = None,
+    planes: str = "known",
+    reference: Sequence[PathLike | Artifact | GaugeBlock | Any] = (),
     method: str = "linear",
+    loss: str = "linear",
     theta_max_deg: float | None = None,
     t_reference: str = "quill",
+    t_nominal: Sequence[float] | None = None,
     output: PathLike | None = None,
+    limits: PathLike | None = None,
+    meta: Mapping[str, str] | None = None,
+    qif: PathLike | None = None,
+    sheet: PathLike | None = None,
 ) -> ProbeCalibrationRun:
-    """Calibrate a PLT probe (t, a) from readings on a localized polyhedron (Eqs. 4-9).
+    """Calibrate a PLT probe (t, a) on a localized polyhedron, a reference sphere, or facets
+    whose planes are estimated with it (Eqs. 4-9; ``docs/probe.md``).
 
     Parameters
     ----------
     measurements : path-like, Measurements or DataFrame
-        ``facet,qx,qy,qz,gamma`` [mm] (a DataFrame or mapping is matched by column name).
-    artifact : path-like, Artifact or DataFrame
-        ``facet,nx,ny,nz,d`` [1, mm] (by column name, as the measurements).
+        ``facet,qx,qy,qz,gamma`` [mm] (a DataFrame or mapping is matched by column name); on
+        a sphere ``qx,qy,qz,gamma`` (a ``facet`` column is ignored).
+    artifact : path-like, Artifact, SphereArtifact or DataFrame
+        A polyhedron ``facet,nx,ny,nz,d`` [1, mm] or a sphere ``cx,cy,cz,radius[,u_center,
+        u_radius]`` [mm], told apart by the columns (a file by its header).  Not used with
+        ``planes="unknown"``.
+    planes : {"known", "unknown"}
+        ``"unknown"``: estimate the facet planes with the probe from the readings alone
+        (:func:`~honed.probe.planes.calibrate_probe_unknown_planes`), with ``reference``.
+    reference : sequence
+        References of an unknown-plane calibration: ``"gauge:TOP,BASE,LENGTH"`` (a gauge
+        block of LENGTH mm wrung to facet BASE, its top face measured as facet TOP), a file of
+        known facets ``facet,nx,ny,nz,d`` or of gauge blocks ``top,base,length``, an Artifact,
+        a GaugeBlock, or a DataFrame with either set of columns.  Known facets remove the
+        translation gauge along their normals; gauge blocks tie two facets.
     method : {"linear", "unit"}
-        The paper's linear solution, or with |a| = 1.
+        The paper's linear solution (|a| estimates the reading scale), or with |a| = 1.
+    loss : {"linear", "huber", "soft_l1", "tukey"}
+        Least squares or a robust loss (:mod:`honed.probe.robust`); flagged readings are
+        named by their 1-based data row in a warning and in ``outliers``.
     theta_max_deg : float, optional
         Warn above this approach angle [deg].
     t_reference : {"quill", "mid"}
-        t at the quill (Eq. 2) or at the mean reading.
+        t at the quill (Eq. 2) or at the mean reading (polyhedron and sphere).
+    t_nominal : sequence of 3 float, optional
+        The value of t along the gauge directions of an unknown-plane calibration [mm]
+        (default 0; e.g. the probe's nominal offset from its drawing).
     output : path-like, optional
         Write the calibration JSON (``to_dict()``) here.
+    limits : path-like, optional
+        LIMITS.toml (:func:`honed.io.limits.read_limits`): the qualification record's checks
+        and verdict (the run's :attr:`~ProbeCalibrationRun.verdict`).
+    meta : mapping, optional
+        Identifiers of the record (``probe``, ``cmm``, ``artifact``, ``operator``, ...).
+    qif : path-like, optional
+        Write a QIF 3 document of the calibration and its record here.
+    sheet : path-like, optional
+        Write the one-page qualification sheet (HTML, A4) here.
+
+    Raises
+    ------
+    InputError
+        Options that do not go together, unreadable files, readings on facets the artifact
+        lacks (the message names the file and the fix).
+    DegenerateError
+        The readings cannot determine the probe (the condition is named).
     """
+    from honed._validation import check_choice
     from honed.probe.calibrate import calibrate_probe
 
-    meas = _measurements(measurements)
-    art = _artifact(artifact)
-    _same_facets(meas, art, measurements, artifact)
-    cal = calibrate_probe(
-        meas, art, method=method, theta_max_deg=theta_max_deg, t_reference=t_reference
-    )
+    check_choice(planes, PLANES, name="planes")
+    check_choice(loss, LOSSES, name="loss")
+    refs = [reference] if isinstance(reference, str | os.PathLike) else list(reference)
+    budget = None
+    if planes == "unknown":
+        from honed.probe.planes import calibrate_probe_unknown_planes
+
+        if artifact is not None:
+            raise InputError(
+                "--artifact and --planes unknown exclude each other: with unknown planes the "
+                "facets are estimated from the readings; give known facets with --reference "
+                "FACETS.csv instead"
+            )
+        if t_reference != "quill":
+            raise InputError(
+                "--t-reference mid is not available with --planes unknown (t is referenced at "
+                "the quill there); drop --t-reference"
+            )
+        meas = _measurements(measurements)
+        known, blocks = _plane_references(refs)
+        cal: ProbeCalibration = calibrate_probe_unknown_planes(
+            meas,
+            known=known,
+            gauge_blocks=blocks,
+            method=method,
+            loss=loss,
+            t_nominal=(0.0, 0.0, 0.0) if t_nominal is None else tuple(t_nominal),
+            theta_max_deg=theta_max_deg,
+        )
+        master = "facets estimated with the probe (unknown planes)" + (
+            f"; references: {', '.join(str(r) for r in refs)}" if refs else ""
+        )
+    else:
+        if refs:
+            raise InputError(
+                "--reference is for --planes unknown (known facets or gauge blocks); add "
+                "--planes unknown or drop --reference"
+            )
+        if t_nominal is not None:
+            raise InputError("--t-nominal is for --planes unknown; add it or drop --t-nominal")
+        if artifact is None:
+            raise InputError(
+                "give the artifact with --artifact ART.csv (a polyhedron facet,nx,ny,nz,d or a "
+                "sphere cx,cy,cz,radius), or calibrate with --planes unknown"
+            )
+        if _artifact_kind(artifact) == "sphere":
+            from honed.probe.sphere import calibrate_probe_sphere
+
+            sphere = _sphere(artifact)
+            meas = _sphere_measurements(measurements)
+            cal = calibrate_probe_sphere(
+                meas,
+                sphere,
+                method=method,
+                loss=loss,
+                theta_max_deg=theta_max_deg,
+                t_reference=t_reference,
+            )
+            master = f"reference sphere, radius {sphere.radius:.6g} mm (certified)"
+        else:
+            meas = _measurements(measurements)
+            art = _artifact(artifact)
+            _same_facets(meas, art, measurements, artifact)
+            cal = calibrate_probe(
+                meas,
+                art,
+                method=method,
+                theta_max_deg=theta_max_deg,
+                t_reference=t_reference,
+                loss=loss,
+            )
+            master = "polyhedron calibration artifact (Smith & Zheng, Sec. 9)"
+            if (limits is not None or qif is not None or sheet is not None) and (
+                method == "linear" and loss == "linear"
+            ):
+                from honed.probe.metrology import budget_calibration
+
+                budget = budget_calibration(meas, art)
+    files: dict[str, str] = {}
+    record = None
+    if limits is not None or qif is not None or sheet is not None:
+        inputs: dict[str, PathLike] = {}
+        for role, value in (("measurements", measurements), ("artifact", artifact)):
+            if isinstance(value, str | os.PathLike):
+                inputs[role] = value
+        for k, value in enumerate(refs):
+            if isinstance(value, str | os.PathLike) and not str(value).startswith(GAUGE_PREFIX):
+                inputs[f"reference {k + 1}"] = value
+        record = _sheet_limits_qif(
+            cal,
+            budget=budget,
+            limits=limits,
+            meta=meta,
+            inputs=inputs,
+            master=master,
+            qif=qif,
+            sheet=sheet,
+        )
+        files = {
+            key: str(value) for key, value in (("qif", qif), ("sheet", sheet)) if value is not None
+        }
     if output is not None:
         write_json(output, cal.to_dict())
+    settings: dict[str, Any] = {} if loss == "linear" else {"loss": loss}
+    if planes == "unknown":
+        settings["planes"] = planes
+        settings["reference"] = [str(r) for r in refs]
+        settings["t_nominal"] = [0.0, 0.0, 0.0] if t_nominal is None else list(t_nominal)
     return ProbeCalibrationRun(
         calibration=cal,
         measurements=meas,
         output=None if output is None else str(output),
         theta_max_deg=theta_max_deg,
+        qualification=record,
+        budget=budget,
+        files=files,
+        settings=settings,
     )
 
 

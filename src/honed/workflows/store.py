@@ -267,7 +267,10 @@ def _adapt(outcome: Any) -> tuple[str, dict[str, Any], dict[str, Any], dict[str,
     if isinstance(outcome, ProbeCalibrationRun):
         cal = outcome.calibration
         options: dict[str, Any] = {"method": cal.method, "t_reference": cal.t_reference}
-        return "calibration", outcome.to_dict(), options, {}
+        options.update(outcome.settings)  # loss, unknown planes: only when not the default
+        record = outcome.qualification
+        verdict = {"verdict": record.verdict} if record is not None and record.checks else {}
+        return "calibration", outcome.to_dict(), options, verdict
     if isinstance(outcome, ProbeValidation):
         return "validation", outcome.to_dict(), {}, {}
     if isinstance(outcome, DoeFit):
