@@ -338,3 +338,17 @@ def test_sphere_frame_with_two_rows_is_refused(files) -> None:  # type: ignore[n
     two = pd.DataFrame({"cx": [0.0, 1.0], "cy": [0.0, 0.0], "cz": [0.0, 0.0], "radius": [5.0, 5.0]})
     with pytest.raises(InputError, match=r"sphere artifact data have 2 rows; give one row"):
         calibrate(files["sphere_frame"], artifact=two)
+
+
+def test_store_keeps_the_loss_and_the_verdict(run: Run, files, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    db = str(tmp_path / "lab.sqlite3")
+    base = ["probe", "calibrate", _path(files, "poly_readings.csv"), "--artifact",
+            _path(files, "poly.csv"), "--store", db, "--meta", "probe=PLT-7"]  # fmt: skip
+    assert run([*base, "--limits", _path(files, "STRICT.toml")])[0] == 0
+    code, _, err = run([*base, "--loss", "tukey"])  # another estimate: another record
+    assert code == 0 and "stored as calibration:2" in err
+    code, listed, _ = run(["store", "list", "--store", db, "--json"])
+    rows = {r["ref"]: r for r in json.loads(listed)}
+    assert rows["calibration:1"]["verdict"] == "fail"  # from STRICT.toml, not from --meta
+    code, shown, _ = run(["store", "show", "calibration:2", "--store", db, "--json"])
+    assert json.loads(shown)["options"]["loss"] == "tukey"

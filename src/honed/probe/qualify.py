@@ -372,6 +372,9 @@ def qualify_calibration(
         warnings.append(
             "U comes from the fit's standard errors only (no CMM, temperature or artifact "
             "terms): build a GUM budget (budget_calibration) for a complete U"
+            if cal.artifact != "sphere"
+            else "U comes from the sphere calibration's standard uncertainties (readings, "
+            "centre, certified radius) without CMM or temperature terms"
         )
     theta = max((f.approach_angle_deg for f in cal.facets), default=float("nan"))
     per_reading = getattr(cal, "approach_angles_deg", None)  # a sphere: one angle per reading

@@ -276,6 +276,12 @@ class QualifyRequest(_Model):
     artifact: FileName
     limits: FileName | None = None
     method: Literal["linear", "unit"] = "linear"
+    loss: Literal["linear", "huber", "soft_l1", "tukey"] = Field(
+        "linear", description="least squares or a robust loss (outliers named by data row)"
+    )
+    artifact_type: Literal["polyhedron", "sphere"] | None = Field(
+        None, description="the artifact kind chosen (default: read from the file's header)"
+    )
     trials: int = Field(0, ge=0, le=200_000, description="GUM-S1 Monte Carlo trials")
     seed: int = Field(0, ge=0, le=2**31)
     meta: Meta = Field(default_factory=Meta)
@@ -715,6 +721,8 @@ def create_app(config: ServeConfig | None = None) -> FastAPI:
                 limits=limits,
                 meta=body.meta.model_dump(),
                 method=body.method,
+                loss=body.loss,
+                artifact_type=body.artifact_type,
                 trials=body.trials,
                 rng=body.seed,
                 out=space.results,
@@ -734,7 +742,10 @@ def create_app(config: ServeConfig | None = None) -> FastAPI:
                 result.calibration,
                 store=cfg.store,
                 inputs=[meas, art],
-                options={"method": body.method},
+                options={
+                    "method": body.method,
+                    **({"loss": body.loss} if body.loss != "linear" else {}),
+                },
                 expanded_uncertainty=expanded,
                 verdict=result.record.verdict,
                 **fields,

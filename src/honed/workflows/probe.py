@@ -382,11 +382,7 @@ def _plane_references(values: Sequence[Any]) -> tuple[Artifact | None, list[Gaug
             np.concatenate([a.facet for a, _ in known]),
             np.vstack([a.normal for a, _ in known]),
             np.concatenate([a.offset for a, _ in known]),
-            covariance=(
-                np.concatenate([a.covariance for a, _ in known])
-                if with_cov
-                else None
-            ),
+            covariance=(np.concatenate([a.covariance for a, _ in known]) if with_cov else None),
         ),
         blocks,
     )

@@ -431,8 +431,10 @@ class ProbeQualification(Outcome):
 
     ``to_dict()``: ``calibration`` (the ``honed probe calibrate`` JSON), ``budget`` (the
     :class:`~honed.probe.metrology.CalibrationBudget` JSON: U of t and |a|), ``qualification``
-    (the record: checks, verdict), ``residuals`` (per facet: the reading ``gamma`` [mm] and
-    the residual [µm] of each point), ``solvability`` (rank, condition numbers, warnings) and
+    (the record: checks, verdict), ``residuals`` (per facet, one group 0 for a sphere: the
+    reading ``gamma`` [mm], the residual [µm], the data row ``index``, the ``studentized``
+    residual [1] and whether the outlier test ``flagged`` it, for each point),
+    ``outlier_limit`` (± the test's critical value [1]), ``solvability`` (rank, condition numbers, warnings) and
     ``files`` (the QIF document and the qualification sheet written, by name).
     """
 
@@ -441,6 +443,8 @@ class ProbeQualification(Outcome):
     record: Any
     residuals: list[dict[str, Any]]
     files: dict[str, str]
+    #: ±limit of the outlier test on the studentized residuals [1] (None: no test possible).
+    outlier_limit: float | None = None
 
     _exclude_from_dict: ClassVar[tuple[str, ...]] = ()
     _units: ClassVar[dict[str, str]] = {"residuals": "gamma mm, residual um"}
@@ -454,6 +458,7 @@ class ProbeQualification(Outcome):
             "budget": self.budget.to_dict() if self.budget is not None else None,
             "qualification": self.record.to_dict(),
             "residuals": self.residuals,
+            "outlier_limit": self.outlier_limit,
             "solvability": {
                 "rank": cal_doc.get("rank"),
                 "condition_number": cal_doc.get("condition_number"),
@@ -483,6 +488,8 @@ def qualify_probe(
     limits: PathLike | None = None,
     meta: Mapping[str, str] | None = None,
     method: str = "linear",
+    loss: str = "linear",
+    artifact_type: str | None = None,
     trials: int = 0,
     rng: np.random.Generator | int | None = 0,
     out: PathLike,
@@ -492,14 +499,21 @@ def qualify_probe(
     Parameters
     ----------
     measurements, artifact : path-like
-        ``facet,qx,qy,qz,gamma`` and ``facet,nx,ny,nz,d`` [mm].
+        ``facet,qx,qy,qz,gamma`` and a polyhedron ``facet,nx,ny,nz,d`` [mm], or readings
+        ``qx,qy,qz,gamma`` and a reference sphere ``cx,cy,cz,radius[,u_center,u_radius]``:
+        the artifact's kind is read from its header (:func:`honed.workflows.probe.calibrate`).
     limits : path-like, optional
         LIMITS.toml (:func:`honed.io.limits.read_limits`); none gives "not judged".
     meta : mapping, optional
         ``probe``, ``cmm``, ``artifact``, ``operator``.
     method : {"linear", "unit"}
+    loss : {"linear", "huber", "soft_l1", "tukey"}
+        Least squares or a robust loss; flagged readings are named by their data row.
+    artifact_type : {"polyhedron", "sphere"}, optional
+        The kind the page chose; an artifact file of the other kind is refused.
     trials : int
-        GUM-S1 Monte Carlo trials (0: none; at most :data:`MAX_PROBE_TRIALS` here).
+        GUM-S1 Monte Carlo trials (0: none; at most :data:`MAX_PROBE_TRIALS` here; the GUM
+        budget is made for a least-squares linear calibration on a polyhedron).
     rng : numpy.random.Generator, int or None
         Randomness of the Monte Carlo (an integer seed reproduces it).
     out : path-like
@@ -520,14 +534,24 @@ def qualify_probe(
             f"trials {trials} is more than the workbench's {MAX_PROBE_TRIALS} (a few seconds); "
             "run larger studies with honed probe uncertainty"
         )
-    run = calibrate(measurements, artifact=artifact, method=method)
-    cal, meas = run.calibration, run.measurements
-    from honed.io.probe import read_artifact
+    if artifact_type is not None:
+        from honed.workflows.probe import _artifact_kind
 
-    art = read_artifact(artifact)
+        found = _artifact_kind(artifact)
+        if found != artifact_type:
+            header = "cx,cy,cz,radius" if found == "sphere" else "facet,nx,ny,nz,d"
+            raise InputError(
+                f"artifact file {Path(artifact).name} is a {found} (header {header}), but the "
+                f"artifact type is {artifact_type!r}; choose {found!r} or another file"
+            )
+    run = calibrate(measurements, artifact=artifact, method=method, loss=loss)
+    cal, meas = run.calibration, run.measurements
+    sphere = cal.artifact == "sphere"
     budget = None
-    if method == "linear":
-        budget = budget_calibration(meas, art, trials=trials, rng=rng)
+    if not sphere and method == "linear" and loss == "linear":
+        from honed.io.probe import read_artifact
+
+        budget = budget_calibration(meas, read_artifact(artifact), trials=trials, rng=rng)
     lim = read_limits(limits) if limits is not None else None
     clean = {k: v for k, v in (meta or {}).items() if v}
     record = qualify_calibration(
@@ -539,27 +563,38 @@ def qualify_probe(
     )
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
+    master = (
+        f"reference sphere, radius {getattr(cal, 'certified_radius', 0.0):.6g} mm (certified)"
+        if sphere
+        else "polyhedron calibration artifact (Smith & Zheng, Sec. 9)"
+    )
     write_qif(
-        folder / "qualification.qif", build_qif(calibration=cal, budget=budget, record=record)
+        folder / "qualification.qif",
+        build_qif(calibration=cal, budget=budget, record=record, master_description=master),
     )
     write_qualification_sheet(record, folder / "qualification-sheet.html")
     write_json(folder / "calibration.json", cal.to_dict())
-    facets = np.asarray(meas.facet)
+    data = cal.residual_data()
+    groups = np.zeros(meas.n_points, np.int64) if sphere else np.asarray(meas.facet)
     gamma = np.asarray(meas.gamma, dtype=float)
     resid = np.asarray(cal.residuals, dtype=float) * 1e3
     residuals = [
         {
             "facet": int(f),
-            "gamma": gamma[facets == f].tolist(),
-            "residual_um": resid[facets == f].tolist(),
+            "gamma": gamma[groups == f].tolist(),
+            "residual_um": resid[groups == f].tolist(),
+            "index": data.index[groups == f].tolist(),
+            "studentized": [_finite(v) for v in data.studentized[groups == f]],
+            "flagged": data.flagged[groups == f].tolist(),
         }
-        for f in np.unique(facets)
+        for f in np.unique(groups)
     ]
     return ProbeQualification(
         calibration=cal,
         budget=budget,
         record=record,
         residuals=residuals,
+        outlier_limit=_finite(data.critical),
         files={
             "qif": "qualification.qif",
             "sheet": "qualification-sheet.html",
@@ -621,7 +656,8 @@ def profile_overlay(path: PathLike, *, units: str = "um", name: str | None = Non
 #: Sample inputs each page offers: name -> what it holds.
 EXAMPLES = {
     "doe-paper": "Subhas et al. (2000) Table 3 runs and the tolerance-group II spec",
-    "probe-simulated": "a simulated PLT_B calibration on the paper's artifact, and LIMITS.toml",
+    "probe-simulated": "a simulated PLT_B calibration on the paper's artifact and on a "
+    "reference sphere, and LIMITS.toml",
     "edge-synthetic": "synthetic hone profiles with known radii (CSV, x,z in um)",
 }
 
@@ -644,6 +680,40 @@ max_residual_rms_um = 5.0
 max_expanded_t_um = 50.0
 max_condition_number = 200.0
 """
+
+
+def _example_sphere(folder: Path, exp: Any, *, rng: np.random.Generator | int | None) -> list[str]:
+    """The same simulated probe on a 25 mm reference sphere (``sphere.csv``, certified radius
+    and a touch-probed centre) with 17 contact directions up to 40° at three stand-offs, and
+    gross errors of 20-40 µm in two readings (``sphere_readings.csv``, ``qx,qy,qz,gamma``)."""
+    from honed.io.probe import write_sphere_artifact
+    from honed.io.tables import write_table
+    from honed.probe.simulate import PROBE_NOISE, plant_outliers, simulate_sphere_measurements
+    from honed.probe.sphere import make_sphere_artifact, sphere_directions
+
+    gen = np.random.default_rng(rng)
+    sphere = make_sphere_artifact(
+        [420.0, 310.0, -180.0], 12.5, center_stderr=0.0004, radius_stderr=0.0001
+    )
+    a = np.asarray(exp.a_true, dtype=float)
+    g = np.asarray(exp.measurements_calibration.gamma, dtype=float)
+    readings = simulate_sphere_measurements(
+        sphere,
+        t=exp.t_true,
+        a=a,
+        directions=sphere_directions(a, theta_max_deg=40.0),
+        gamma=[float(np.min(g)), float(np.mean(g)), float(np.max(g))],
+        noise_gamma=PROBE_NOISE["plt-b"],
+        rng=gen,
+    )
+    readings, _ = plant_outliers(readings, fraction=0.04, size=(0.02, 0.04), rng=gen)
+    write_sphere_artifact(folder / "sphere.csv", sphere)
+    q = readings.quill
+    import pandas as pd
+
+    frame = pd.DataFrame({"qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "gamma": readings.gamma})
+    write_table(folder / "sphere_readings.csv", frame, float_format="%.12g")
+    return ["sphere.csv", "sphere_readings.csv"]
 
 
 def example_files(
@@ -674,7 +744,8 @@ def example_files(
 
         sim = simulate(out=folder, probe="plt-b", rng=rng)
         write_text(folder / "LIMITS.toml", _EXAMPLE_LIMITS)
-        files = sorted({Path(f).name for f in sim.files} | {"LIMITS.toml"})
+        sphere_files = _example_sphere(folder, sim.experiment, rng=rng)
+        files = sorted({Path(f).name for f in sim.files} | {"LIMITS.toml", *sphere_files})
         return ExampleFiles(name=name, files=files)
     if name == "edge-synthetic":
         from honed.edge.synthetic import synthesize_edge_profile

@@ -15,11 +15,20 @@
     if (hit) select.value = hit;
   }
 
+  function pickInputs() {
+    const csv = state.files.filter((n) => /\.(csv|txt)$/i.test(n));
+    if ($("artifact-type").value === "sphere") {
+      pick($("measurements"), csv, /^sphere_readings\.csv$|sphere.*read|read/i);
+      pick($("artifact"), csv, /^sphere\.csv$|sphere/i);
+    } else {
+      pick($("measurements"), csv, /^measurements\.csv$|meas|read/i);
+      pick($("artifact"), csv, /^artifact\.csv$|artifact/i);
+    }
+  }
+
   function setFiles(files) {
     state.files = files.map((f) => f.name);
-    const csv = state.files.filter((n) => /\.(csv|txt)$/i.test(n));
-    pick($("measurements"), csv, /^measurements\.csv$|meas|read/i);
-    pick($("artifact"), csv, /^artifact\.csv$|artifact/i);
+    pickInputs();
     pick($("limits"), state.files.filter((n) => /\.toml$/i.test(n)), /limit/i, true);
   }
 
@@ -52,7 +61,8 @@
     const body = {
       workspace: state.workspace,
       measurements: $("measurements").value, artifact: $("artifact").value,
-      limits: $("limits").value || null, method: $("method").value,
+      limits: $("limits").value || null, method: $("method").value, loss: $("loss").value,
+      artifact_type: $("artifact-type").value,
       trials: Number($("trials").value), record: $("record").checked,
       meta: { probe: $("meta-probe").value.trim(), cmm: $("meta-cmm").value.trim(),
         artifact: $("meta-artifact").value.trim(), operator: $("meta-operator").value.trim() },
@@ -99,7 +109,7 @@
       h("p", {}, ["Qualification: ", h("span", { class: `badge ${cls}`, dataset: { verdict: q.verdict }, text: q.verdict }),
         " ", h("span", { class: "hint", text: q.uncertainty_basis || "" })]),
       (q.checks || []).length ? checks : h("p", { class: "hint", text: "No limits given: the calibration is reported, not judged." }));
-    messages($("cal-warnings"), [...(cal.warnings || []), ...(q.warnings || []), ...((b && b.warnings) || [])]);
+    messages($("cal-warnings"), [...new Set([...(cal.warnings || []), ...(q.warnings || []), ...((b && b.warnings) || [])])]);
     const s = r.solvability;
     $("solvability").replaceChildren(table([
       { label: "quantity", text: true, value: (x) => x[0] }, { label: "value", value: (x) => x[1] },
@@ -109,14 +119,29 @@
       ["condition number, t at mid-range", fmt(s.condition_number_mid, 4)],
       ["readings", String(cal.n_points)],
     ]));
-    $("facets").replaceChildren(table([
-      { label: "facet", value: (f) => String(f.facet) },
-      { label: "readings", value: (f) => String(f.n_points) },
-      { label: "residual rms [µm]", value: (f) => um(f.residual_rms) },
-      { label: "approach angle [°]", value: (f) => fmt(f.approach_angle_deg, 3) },
-      { label: "γ range [mm]", value: (f) => `${fmt(f.gamma_min, 3)} … ${fmt(f.gamma_max, 3)}` },
-    ], cal.facets));
-    drawResiduals(r.residuals);
+    if (cal.artifact === "sphere") {
+      $("artifact-title").textContent = "Reference sphere";
+      const ang = cal.approach_angles_deg || [];
+      $("facets").replaceChildren(table([
+        { label: "quantity", text: true, value: (x) => x[0] }, { label: "value", value: (x) => x[1] },
+      ], [
+        ["centre c [mm]", cal.center.map((v) => fmt(v, 9)).join(", ")],
+        [`radius R [mm] (${cal.radius_mode})`, fmt(cal.radius, 8)],
+        ["u(R) [µm]", um(cal.radius_stderr)],
+        ["approach angles [°]", ang.length ? `${fmt(Math.min(...ang), 3)} … ${fmt(Math.max(...ang), 3)}` : "–"],
+      ]));
+    } else {
+      $("artifact-title").textContent = "Facets";
+      $("facets").replaceChildren(table([
+        { label: "facet", value: (f) => String(f.facet) },
+        { label: "readings", value: (f) => String(f.n_points) },
+        { label: "residual rms [µm]", value: (f) => um(f.residual_rms) },
+        { label: "approach angle [°]", value: (f) => fmt(f.approach_angle_deg, 3) },
+        { label: "γ range [mm]", value: (f) => `${fmt(f.gamma_min, 3)} … ${fmt(f.gamma_max, 3)}` },
+      ], cal.facets));
+    }
+    drawResiduals(r.residuals, cal.artifact === "sphere");
+    drawOutliers(r);
     showBudget(b);
     const dl = (key, label) => h("a", {
       href: `/api/workspaces/${state.workspace}/results/${r.files[key]}`, download: r.files[key],
@@ -126,12 +151,45 @@
       dl("calibration", "Calibration (JSON)"));
   }
 
-  function drawResiduals(facets) {
+  function drawOutliers(r) {
+    const cal = r.calibration, lim = r.outlier_limit;
+    const pts = r.residuals.flatMap((g) => g.index.map((i, k) => ({
+      i, z: g.studentized[k], flagged: g.flagged[k], facet: g.facet })));
+    const ok = pts.filter((p) => !p.flagged), bad = pts.filter((p) => p.flagged);
+    const traces = [
+      { x: ok.map((p) => p.i), y: ok.map((p) => p.z), mode: "markers", name: "reading",
+        marker: { size: 5, color: "#1f5fa8" } },
+      { x: bad.map((p) => p.i), y: bad.map((p) => p.z), mode: "markers+text", name: "flagged outlier",
+        text: bad.map((p) => String(p.i)), textposition: "top right",
+        marker: { size: 9, symbol: "x", color: "#b3261e" } },
+    ];
+    if (lim !== null && lim !== undefined) {
+      const xs = [0, pts.length + 1];
+      for (const s of [1, -1]) {
+        traces.push({ x: xs, y: [s * lim, s * lim], mode: "lines", name: s > 0 ? "outlier limit" : "",
+          showlegend: s > 0, hoverinfo: "skip", line: { color: "#b3261e", dash: "dash", width: 1 } });
+      }
+    }
+    plot($("outlier-plot"), traces, { height: 300, showlegend: true,
+      xaxis: { title: { text: "reading (data row of the readings file)" } },
+      yaxis: { title: { text: "studentized residual [1]" }, zeroline: true } });
+    const rows = cal.outliers || [];
+    $("outliers").replaceChildren(rows.length ? table([
+      { label: "data row", value: (o) => String(o.index) },
+      { label: "facet", value: (o) => (cal.artifact === "sphere" || o.facet === null ? "–" : String(o.facet)) },
+      { label: "residual [µm]", value: (o) => um(o.residual) },
+      { label: "studentized [1]", value: (o) => fmt(o.studentized, 3) },
+      { label: "leverage [1]", value: (o) => fmt(o.leverage, 3) },
+      { label: "weight [1]", value: (o) => fmt(o.weight, 3) },
+    ], rows) : h("p", { class: "hint", text: `No reading was flagged by the outlier test (loss ${cal.loss}).` }));
+  }
+
+  function drawResiduals(facets, sphere) {
     const n = facets.length;
     const cols = Math.min(n, window.innerWidth < 720 ? 2 : 4);
     const rows = Math.ceil(n / cols);
     const traces = facets.map((f, i) => ({
-      x: f.gamma, y: f.residual_um, mode: "markers", name: `facet ${f.facet}`,
+      x: f.gamma, y: f.residual_um, mode: "markers", name: sphere ? "sphere" : `facet ${f.facet}`,
       xaxis: `x${i ? i + 1 : ""}`, yaxis: `y${i ? i + 1 : ""}`, marker: { size: 6 },
     }));
     const layout = { height: 200 * rows + 60, showlegend: false,
@@ -140,7 +198,7 @@
       const s = i ? i + 1 : "";
       layout[`xaxis${s}`] = { title: { text: "γ [mm]", standoff: 2 } };
       layout[`yaxis${s}`] = { title: { text: "residual [µm]", standoff: 2 }, zeroline: true };
-      layout.annotations.push({ text: `facet ${f.facet}`, xref: `x${s} domain`, yref: `y${s} domain`,
+      layout.annotations.push({ text: sphere ? "sphere" : `facet ${f.facet}`, xref: `x${s} domain`, yref: `y${s} domain`,
         x: 0.5, y: 1.12, showarrow: false, font: { size: 11 } });
     });
     plot($("residual-plot"), traces, layout);
@@ -149,7 +207,7 @@
   function showBudget(b) {
     if (!b) {
       $("budget-tabs").replaceChildren();
-      $("budget").replaceChildren(h("p", { class: "hint", text: "The GUM budget is computed for the linear method; the unit method reports standard errors only." }));
+      $("budget").replaceChildren(h("p", { class: "hint", text: "The GUM budget is computed for a least-squares linear calibration on a polyhedron; otherwise U = 2 × the calibration's standard uncertainties (the verdict line says which)." }));
       return;
     }
     const names = Object.keys(b.budgets);
@@ -223,6 +281,7 @@
 
   document.addEventListener("DOMContentLoaded", () => {
     $("load-example").addEventListener("click", loadExample);
+    $("artifact-type").addEventListener("change", pickInputs);
     $("upload").addEventListener("change", upload);
     $("calibrate").addEventListener("click", calibrate);
     $("history").addEventListener("click", history);
