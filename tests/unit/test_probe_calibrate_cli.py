@@ -352,3 +352,48 @@ def test_store_keeps_the_loss_and_the_verdict(run: Run, files, tmp_path) -> None
     assert rows["calibration:1"]["verdict"] == "fail"  # from STRICT.toml, not from --meta
     code, shown, _ = run(["store", "show", "calibration:2", "--store", db, "--json"])
     assert json.loads(shown)["options"]["loss"] == "tukey"
+
+
+@pytest.mark.parametrize(
+    ("artifact", "calibrate_args"),
+    [
+        pytest.param("sphere", ["sphere_readings.csv", "--artifact", "sphere.csv"],
+                     marks=pytest.mark.slow),
+        ("unknown-planes", ["planes_readings.csv", "--planes", "unknown", "--reference",
+                            "known.csv", "--reference", "gauge:5,1,10"]),
+    ],
+)  # fmt: skip
+def test_simulate_then_calibrate_finds_the_planted_rows(
+    run: Run, tmp_path: Path, artifact: str, calibrate_args: list[str]
+) -> None:
+    out = tmp_path / artifact
+    code, text, err = run(
+        ["probe", "simulate", "--artifact", artifact, "--outliers", "0.05", "--seed", "5",
+         "--out", str(out)]
+    )  # fmt: skip
+    assert code == 0, err
+    truth = json.loads((out / "truth.json").read_text(encoding="utf-8"))
+    assert len(truth["outlier_rows"]) == 3  # 5 % of 51 / 60 readings
+    assert (
+        "gross errors planted in data row(s) " + ", ".join(map(str, truth["outlier_rows"])) in text
+    )
+    args = [str(out / a) if a.endswith(".csv") else a for a in calibrate_args]
+    data, _ = _calibrate(run, *args, "--loss", "tukey")
+    assert [o["index"] for o in data["outliers"]] == truth["outlier_rows"]
+    for key, value in (("t", truth["t"]), ("a", truth["a"])):
+        err_ = np.asarray(data[f"{key}_stderr"], dtype=float)
+        ok = np.isfinite(err_)
+        assert np.all(np.abs(np.asarray(data[key]) - value)[ok] <= 5 * err_[ok])
+
+
+def test_simulate_option_errors(run: Run, tmp_path: Path) -> None:
+    code, _, err = run(["probe", "simulate", "--outliers", "0.1", "--out", str(tmp_path / "a")])
+    assert code == 1 and err.startswith("error: --outliers is for --artifact sphere or unknown")
+    code, _, err = run(["probe", "simulate", "--artifact", "sphere", "--runs", "3", "--out",
+                        str(tmp_path / "b")])  # fmt: skip
+    assert code == 1 and "--runs is for the paper's validation" in err
+    code, _, err = run(["probe", "simulate", "--artifact", "sphere", "--outliers", "0.4",
+                        "--out", str(tmp_path / "c")])  # fmt: skip
+    assert code == 1 and "--outliers must be a fraction of the readings in [0, 0.25]" in err
+    code, _, err = run(["probe", "simulate", "--artifact", "cube", "--out", str(tmp_path / "d")])
+    assert code == 1 and "choose one of 'polyhedron', 'sphere', 'unknown-planes'" in err

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -336,14 +336,52 @@ def simulate(
         int,
         typer.Option("--runs", help="Also summarize Tables 2-4 over this many seeds (medians)."),
     ] = 1,
+    artifact: Annotated[
+        str,
+        typer.Option(
+            "--artifact",
+            help="What is simulated: polyhedron (the paper's nine-step validation), sphere "
+            "(readings on a reference sphere) or unknown-planes (a pyramid with one known "
+            "facet and a gauge block).",
+        ),
+    ] = "polyhedron",
+    outliers: Annotated[
+        float,
+        typer.Option(
+            "--outliers",
+            metavar="FRACTION",
+            help="With --artifact sphere or unknown-planes: give this fraction of the readings "
+            "a gross error of 10-30 times the reading noise (their data rows go to truth.json).",
+        ),
+    ] = 0.0,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
     """Simulate the paper's nine-step validation and write its data files."""
     from honed.workflows import probe
 
+    from honed._validation import check_choice
+
+    check_choice(artifact, ("polyhedron", *probe.SIMULATED_ARTIFACTS), name="--artifact")
     with running() as caught:
-        result = probe.simulate(out=out, probe=probe_name, rng=seed, method=method, runs=runs)
+        if artifact == "polyhedron":
+            if outliers:
+                raise InputError(
+                    "--outliers is for --artifact sphere or unknown-planes; add one of them or "
+                    "drop --outliers"
+                )
+            result: Any = probe.simulate(
+                out=out, probe=probe_name, rng=seed, method=method, runs=runs
+            )
+        else:
+            if runs != 1:
+                raise InputError(
+                    f"--runs is for the paper's validation (--artifact polyhedron); drop it "
+                    f"with --artifact {artifact}"
+                )
+            result = probe.simulate_artifact(
+                out=out, artifact=artifact, probe=probe_name, rng=seed, outliers=outliers
+            )
     emit(result, json_output=json_output, report=report, warnings=caught)
 
 

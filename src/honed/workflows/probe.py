@@ -43,12 +43,15 @@ __all__ = [
     "LOSSES",
     "MAX_GRID_DESIGNS",
     "PLANES",
+    "OUTLIER_SIGMAS",
+    "ProbeArtifactSimulation",
     "ProbeCalibrationRun",
     "ProbeDesign",
     "ProbeLocalization",
     "ProbeSimulation",
     "ProbeUncertainty",
     "ProbeValidation",
+    "SIMULATED_ARTIFACTS",
     "SWEEPS",
     "calibrate",
     "design",
@@ -56,6 +59,7 @@ __all__ = [
     "localize",
     "parse_gauge_reference",
     "simulate",
+    "simulate_artifact",
     "uncertainty",
     "validate",
 ]
@@ -1413,3 +1417,196 @@ def simulate(
     if runs > 1:
         tables = simulate_tables(probe=probe, runs=runs, seed=seed or 0, method=method)
     return ProbeSimulation(experiment=exp, files=files, tables=tables)
+
+
+# ------------------------------------------------------- simulate: sphere and unknown planes
+
+#: ``artifact=`` choices of :func:`simulate_artifact`.
+SIMULATED_ARTIFACTS = ("sphere", "unknown-planes")
+#: Gross errors planted by :func:`simulate_artifact`, in reading-noise standard deviations
+#: (the outlier study's larger class, docs/probe.md: found every time by a robust loss).
+OUTLIER_SIGMAS = (10.0, 30.0)
+#: Length of the simulated gauge block [mm].
+GAUGE_BLOCK_MM = 10.0
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ProbeArtifactSimulation(Outcome):
+    """Simulated readings on a reference sphere or on facets of unknown planes, with their
+    truth (``honed probe simulate --artifact sphere|unknown-planes``)."""
+
+    artifact: str
+    probe: str
+    seed: int | None
+    noise_gamma: float
+    files: list[str]
+    truth: dict[str, Any]
+    report_title: ClassVar[str] = "honed probe simulate"
+
+    _units: ClassVar[dict[str, str]] = {"noise_gamma": "mm", "t": "mm", "a": "1"}
+
+    def _document(self) -> dict[str, Any]:
+        return {
+            "artifact": self.artifact,
+            "probe": self.probe,
+            "seed": self.seed,
+            "noise_gamma": self.noise_gamma,
+            "files": list(self.files),
+            "truth": self.truth,
+        }
+
+    def summary(self) -> str:
+        rows = self.truth["outlier_rows"]
+        lines = [
+            f"simulated {self.artifact} calibration readings, probe {self.probe} (reading noise "
+            f"{self.noise_gamma * 1e3:g} µm), seed {self.seed}",
+            f"  true t = {np.round(self.truth['t'], 6).tolist()} mm, "
+            f"a = {np.round(self.truth['a'], 8).tolist()}",
+            "  gross errors planted in data row(s) " + ", ".join(map(str, rows))
+            if rows
+            else "  no gross errors planted (--outliers 0)",
+            "files:",
+            *(f"  {p}" for p in self.files),
+        ]
+        folder = Path(self.files[0]).parent
+        if self.artifact == "sphere":
+            cmd = (
+                f"honed probe calibrate {folder / 'sphere_readings.csv'} --artifact "
+                f"{folder / 'sphere.csv'} --loss tukey"
+            )
+        else:
+            cmd = (
+                f"honed probe calibrate {folder / 'planes_readings.csv'} --planes unknown "
+                f"--reference {folder / 'known.csv'} --reference gauge:5,1,{GAUGE_BLOCK_MM:g} "
+                "--loss tukey"
+            )
+        lines.append(f"try: {cmd}")
+        return "\n".join(lines)
+
+
+def simulate_artifact(
+    *,
+    out: PathLike,
+    artifact: str,
+    probe: str = "plt-b",
+    rng: np.random.Generator | int | None = 0,
+    outliers: float = 0.0,
+) -> ProbeArtifactSimulation:
+    """Simulate calibration readings on a reference sphere or on facets of unknown planes.
+
+    ``artifact="sphere"``: a 25 mm sphere (centre (250, 180, −320) mm, certified radius
+    12.5 mm, u_center = 0.5 µm, u_radius = 0.2 µm) read in 17 directions up to 40° from the
+    beam at γ = −2, 0 and 2 mm: ``sphere.csv`` and ``sphere_readings.csv`` (``qx,qy,qz,gamma``).
+    ``artifact="unknown-planes"``: a four-facet pyramid (α = 55°) with 12 readings per facet
+    and a fifth facet, the top of a 10 mm gauge block wrung to facet 1: ``planes_readings.csv``
+    (``facet,qx,qy,qz,gamma``), ``known.csv`` (facet 1's plane, as touch-probed) and
+    ``gauge.csv`` (``top,base,length``).  Both with the reading noise of ``probe`` (Table 1) and
+    the probe of :func:`honed.probe.simulate.simulate_experiment`; ``truth.json`` holds t, a,
+    the planes and the data rows of the gross errors planted in a fraction ``outliers`` of the
+    readings (10-30 σ, random sign).
+
+    Parameters
+    ----------
+    out : path-like
+        Folder for the files.
+    artifact : {"sphere", "unknown-planes"}
+    probe : {"plt-a", "plt-b", "touch"}
+        Reading noise of Table 1.
+    rng : numpy Generator, int or None
+        Randomness of the simulation.
+    outliers : float
+        Fraction of readings given a gross error, in [0, 0.25].
+    """
+    from honed._validation import as_rng, check_choice
+    from honed.io.probe import write_artifact, write_measurements, write_sphere_artifact
+    from honed.io.tables import write_table
+    from honed.probe.model import make_artifact, make_measurements
+    from honed.probe.simulate import (
+        DEFAULT_A,
+        DEFAULT_T,
+        PROBE_NOISE,
+        _patch_points,
+        make_polyhedron,
+        plant_outliers,
+        simulate_sphere_measurements,
+    )
+    from honed.probe.sphere import make_sphere_artifact, sphere_directions
+
+    check_choice(artifact, SIMULATED_ARTIFACTS, name="artifact")
+    check_choice(probe, tuple(PROBE_NOISE), name="probe")
+    if not 0.0 <= float(outliers) <= 0.25:
+        raise InputError(
+            f"--outliers must be a fraction of the readings in [0, 0.25] (a robust fit needs a "
+            f"clear majority of good readings on every facet); got {outliers!r}"
+        )
+    folder = make_folder(out, purpose="the simulated readings")
+    seed = seed_of(rng)
+    gen = as_rng(seed)
+    noise = PROBE_NOISE[probe]
+    t = np.asarray(DEFAULT_T, dtype=float)
+    a = np.asarray(DEFAULT_A, dtype=float)
+    a = a / np.linalg.norm(a)
+    size = (OUTLIER_SIGMAS[0] * noise, OUTLIER_SIGMAS[1] * noise)
+    files: list[Path] = []
+    truth: dict[str, Any] = {"t": t.tolist(), "a": a.tolist(), "noise_gamma": noise}
+    if artifact == "sphere":
+        sphere = make_sphere_artifact(
+            [250.0, 180.0, -320.0], 12.5, center_stderr=0.0005, radius_stderr=0.0002
+        )
+        clean = simulate_sphere_measurements(
+            sphere, t=t, a=a, directions=sphere_directions(a, theta_max_deg=40.0),
+            gamma=[-2.0, 0.0, 2.0], noise_gamma=noise, rng=gen,
+        )  # fmt: skip
+        meas, where = plant_outliers(clean, fraction=float(outliers), size=size, rng=gen)
+        files.append(write_sphere_artifact(folder / "sphere.csv", sphere))
+        q = meas.quill
+        import pandas as pd
+
+        frame = pd.DataFrame({"qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "gamma": meas.gamma})
+        files.append(write_table(folder / "sphere_readings.csv", frame, float_format="%.12g"))
+        truth["sphere"] = {"center": sphere.center.tolist(), "radius": sphere.radius}
+    else:
+        body = make_polyhedron(apex=(250.0, 180.0, -320.0), n_facets=4, facet_angle_deg=55.0)
+        art = body.artifact
+        k = 12
+        X = _patch_points(body, k, 6.0)
+        top = X[0] + GAUGE_BLOCK_MM * art.normal[0] + 3.0 * body.along[0]
+        targets = np.vstack([X.reshape(-1, 3), top])
+        facet = np.concatenate([np.repeat(art.facet, k), np.full(k, 5)])
+        gamma = np.concatenate([gen.permutation(np.linspace(-2.0, 2.0, k)) for _ in range(5)])
+        quill = targets - t - gamma[:, None] * a
+        read = gamma + noise * gen.standard_normal(gamma.size)
+        meas, where = plant_outliers(
+            make_measurements(facet, quill, read), fraction=float(outliers), size=size, rng=gen
+        )
+        files.append(write_measurements(folder / "planes_readings.csv", meas))
+        files.append(
+            write_artifact(folder / "known.csv", make_artifact([1], art.normal[:1], art.offset[:1]))
+        )
+        files.append(
+            write_table(
+                folder / "gauge.csv",
+                {"top": [5], "base": [1], "length": [GAUGE_BLOCK_MM]},
+            )
+        )
+        truth["planes"] = [
+            {"facet": int(f), "normal": n.tolist(), "d": float(d)}
+            for f, n, d in zip(art.facet, art.normal, art.offset, strict=True)
+        ] + [
+            {
+                "facet": 5,
+                "normal": art.normal[0].tolist(),
+                "d": float(art.offset[0] + GAUGE_BLOCK_MM),
+            }
+        ]
+    truth["outlier_rows"] = [int(i) + 1 for i in where]
+    truth["units"] = {"t": "mm", "a": "1", "noise_gamma": "mm", "d": "mm"}
+    files.append(write_json(folder / "truth.json", truth))
+    return ProbeArtifactSimulation(
+        artifact=artifact,
+        probe=probe,
+        seed=seed,
+        noise_gamma=noise,
+        files=[str(p) for p in files],
+        truth=truth,
+    )
