@@ -186,6 +186,25 @@ def _planes_blocks(cal: Any) -> list[Block]:
         )
     ]
     blocks.extend(Text(f"Gauge: {g}") for g in cal.gauge_freedoms)
+    C = np.asarray(cal.t_covariance_determined, dtype=float)
+    determined = [
+        [
+            ", ".join(f"{v:+.4f}" for v in d),
+            float(d @ cal.t),
+            float(np.sqrt(max(float(d @ C @ d), 0.0))) * 1e3,
+        ]  # fmt: skip
+        for d in np.asarray(cal.determined_directions, dtype=float).reshape(-1, 3)
+    ]
+    if determined:
+        blocks.append(
+            Table(
+                ["direction [1]", "t along it [mm]", "u [µm]"],
+                determined,
+                caption="What the references determine of t: its components along these "
+                "directions (the known facets' normals), with standard uncertainties.",
+                digits=9,
+            )
+        )
     return blocks
 
 
