@@ -358,9 +358,8 @@ def simulate(
     report: ReportOption = None,
 ) -> None:
     """Simulate the paper's nine-step validation and write its data files."""
-    from honed.workflows import probe
-
     from honed._validation import check_choice
+    from honed.workflows import probe
 
     check_choice(artifact, ("polyhedron", *probe.SIMULATED_ARTIFACTS), name="--artifact")
     with running() as caught:
