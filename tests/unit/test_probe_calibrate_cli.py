@@ -397,3 +397,66 @@ def test_simulate_option_errors(run: Run, tmp_path: Path) -> None:
     assert code == 1 and "--outliers must be a fraction of the readings in [0, 0.25]" in err
     code, _, err = run(["probe", "simulate", "--artifact", "cube", "--out", str(tmp_path / "d")])
     assert code == 1 and "choose one of 'polyhedron', 'sphere', 'unknown-planes'" in err
+
+
+def test_localize_a_sphere_writes_the_file_calibrate_reads(run: Run, tmp_path: Path) -> None:
+    """localize --sphere-radius reproduces the simulator's SPHERE.csv (made by the same
+    localization of the same touch points) and keeps the centre-radius covariance exactly."""
+    from honed.io.probe import read_sphere_artifact
+
+    out = tmp_path / "s"
+    assert run(["probe", "simulate", "--artifact", "sphere", "--out", str(out)])[0] == 0
+    base = ["probe", "localize", str(out / "touch_sphere.csv"), "--tip-radius", "0.5",
+            "--tip-offset", "0,0,-120", "--sphere-radius", "12.5", "--u-radius", "0.0002"]  # fmt: skip
+    again, robust = tmp_path / "again.csv", tmp_path / "robust.csv"
+    code, text, err = run([*base, "-o", str(again)])
+    assert code == 0, err
+    assert "reference sphere localized from 25 touch points (loss linear" in text
+    a, b = read_sphere_artifact(out / "sphere.csv"), read_sphere_artifact(again)
+    # the touch file holds 12 digits (1e-9 mm at 300 mm): the same fit to that resolution
+    np.testing.assert_allclose(a.center, b.center, rtol=0, atol=1e-8)
+    # (off-diagonal entries of 1e-18 mm² against 1e-8 on the diagonal are rounding)
+    np.testing.assert_allclose(a.center_covariance, b.center_covariance, rtol=1e-5, atol=1e-15)
+    np.testing.assert_allclose(
+        a.center_radius_covariance, b.center_radius_covariance, rtol=1e-5, atol=1e-15
+    )
+    assert a.radius == b.radius == 12.5 and a.radius_stderr == 0.0002
+    assert np.any(a.center_radius_covariance != 0)  # the file carries the correlation
+    code, text, err = run([*base, "--loss", "huber", "-o", str(robust)])
+    assert code == 0 and "(loss huber" in text
+    h = read_sphere_artifact(robust)
+    assert np.all(np.abs(h.center - a.center) <= a.center_stderr)  # within its uncertainty
+    code, _, err = run(
+        ["probe", "localize", str(out / "touch_sphere.csv"), "--tip-radius", "0.5",
+         "--tip-offset", "0,0,-120", "--u-radius", "0.0002"]
+    )  # fmt: skip
+    assert code == 1 and "--u-radius is for --sphere-radius" in err
+    code, _, err = run(
+        ["probe", "localize", str(out / "touch_sphere.csv"), "--tip-radius", "0.5",
+         "--tip-offset", "0,0,-120", "--sphere-radius", "-1"]
+    )  # fmt: skip
+    assert code == 1 and "--sphere-radius must be the sphere's certified radius" in err
+
+
+def test_sphere_file_covariance_columns_round_trip(tmp_path: Path) -> None:
+    from honed.io.probe import read_sphere_artifact, write_sphere_artifact
+    from honed.probe.sphere import make_sphere_artifact
+
+    cov = np.array([[4.0, 1.0, 0.5], [1.0, 9.0, 0.2], [0.5, 0.2, 16.0]]) * 1e-8
+    s = make_sphere_artifact([1.0, 2.0, 3.0], 10.0, center_covariance=cov, radius_stderr=1e-4,
+                             center_radius_covariance=[-1e-9, 0.0, 2e-9])  # fmt: skip
+    back = read_sphere_artifact(write_sphere_artifact(tmp_path / "s.csv", s))
+    np.testing.assert_array_equal(back.center_covariance, s.center_covariance)
+    np.testing.assert_array_equal(back.center_radius_covariance, s.center_radius_covariance)
+    plain = read_sphere_artifact(
+        write_sphere_artifact(
+            tmp_path / "p.csv", make_sphere_artifact([0, 0, 0], 5.0, center_stderr=1e-4)
+        )
+    )
+    assert "cov_cx_cx" not in (tmp_path / "p.csv").read_text(encoding="utf-8")
+    np.testing.assert_allclose(plain.center_stderr, 1e-4, rtol=1e-15)
+    (tmp_path / "bad.csv").write_text("cx,cy,cz,radius,cov_cx_cx\n0,0,0,5,1e-8\n", encoding="utf-8")
+    with pytest.raises(
+        InputError, match=r"bad.csv has some covariance columns but not 'cov_cx_cy'"
+    ):
+        read_sphere_artifact(tmp_path / "bad.csv")

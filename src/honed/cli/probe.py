@@ -98,15 +98,48 @@ def localize(
         Path | None,
         typer.Option("-o", "--output", metavar="ART.csv", help="Write the artifact file."),
     ] = None,
+    loss: Annotated[
+        str,
+        typer.Option(
+            "--loss",
+            help="Loss: linear (least squares), huber, soft_l1 or tukey (robust; flagged touch "
+            "points are named by their data row).",
+        ),
+    ] = "linear",
+    sphere_radius: Annotated[
+        float | None,
+        typer.Option(
+            "--sphere-radius",
+            metavar="MM",
+            help="Localize a reference sphere of this certified radius [mm] instead of facet "
+            "planes; -o then writes the SPHERE.csv that probe calibrate --artifact reads.",
+        ),
+    ] = None,
+    u_radius: Annotated[
+        float,
+        typer.Option(
+            "--u-radius",
+            metavar="MM",
+            help="Standard uncertainty of the certified radius [mm], with --sphere-radius.",
+        ),
+    ] = 0.0,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
-    """Fit the facet planes of an artifact from touch-probe points (Eq. 1)."""
+    """Fit the facet planes of an artifact (Eq. 1), or a reference sphere, from touch-probe points."""
     from honed.workflows import probe
 
     offset = parse_vector(tip_offset, name="--tip-offset")
     with running() as caught:
-        result = probe.localize(touch_file, tip_radius=tip_radius, tip_offset=offset, output=output)
+        result = probe.localize(
+            touch_file,
+            tip_radius=tip_radius,
+            tip_offset=offset,
+            output=output,
+            loss=loss,
+            sphere_radius=sphere_radius,
+            radius_stderr=u_radius,
+        )
     emit(result, json_output=json_output, report=report, warnings=caught)
 
 

@@ -10,7 +10,9 @@ Formats (DESIGN.md; CSV with a header row, extra columns ignored, lengths in mm)
   referenced at the mid stand-off, ``gamma_reference``);
 - sphere artifact: one row ``cx,cy,cz,radius[,u_center,u_radius]`` -- the reference sphere's
   centre (from touch probing) and certified radius, with the standard uncertainty of each
-  centre coordinate and of the radius (mm; DESIGN.md "Contract additions");
+  centre coordinate and of the radius (mm; DESIGN.md "Contract additions"); optionally the nine
+  ``cov_*`` columns of :data:`SPHERE_COVARIANCE_COLUMNS` [mm²] (the centre's covariance and
+  its covariance with the radius, from ``honed probe localize --sphere-radius``);
 - sphere readings: ``qx,qy,qz,gamma`` (a ``facet`` column is ignored);
 - gauge blocks: ``top,base,length`` -- facet ``top`` is a gauge block of ``length`` mm wrung
   to facet ``base`` (a reference for the unknown-plane calibration).
@@ -41,6 +43,7 @@ __all__ = [
     "GAUGE_BLOCK_COLUMNS",
     "MEASUREMENT_COLUMNS",
     "SPHERE_COLUMNS",
+    "SPHERE_COVARIANCE_COLUMNS",
     "SPHERE_READING_COLUMNS",
     "TOUCH_COLUMNS",
     "CalibrationFile",
@@ -86,6 +89,13 @@ ARTIFACT_COLUMNS = (
 )
 
 
+#: Optional covariance columns of a sphere file [mm²]: the centre's 3×3 covariance (upper
+#: triangle) and the centre's covariance with the radius (written by ``honed probe localize
+#: --sphere-radius``: a centre touch-probed with the certified radius is correlated with it).
+SPHERE_COVARIANCE_COLUMNS = (
+    "cov_cx_cx", "cov_cx_cy", "cov_cx_cz", "cov_cy_cy", "cov_cy_cz", "cov_cz_cz",
+    "cov_cx_r", "cov_cy_r", "cov_cz_r",
+)  # fmt: skip
 SPHERE_COLUMNS = (
     Column("cx", unit="mm"),
     Column("cy", unit="mm"),
@@ -93,6 +103,7 @@ SPHERE_COLUMNS = (
     Column("radius", unit="mm"),
     Column("u_center", required=False, unit="mm"),
     Column("u_radius", required=False, unit="mm"),
+    *(Column(name, required=False, unit="mm^2") for name in SPHERE_COVARIANCE_COLUMNS),
 )
 SPHERE_READING_COLUMNS = (
     Column("qx", unit="mm"),
@@ -300,32 +311,60 @@ def read_sphere_artifact(path: str | os.PathLike[str]) -> SphereArtifact:
             "cx,cy,cz,radius[,u_center,u_radius] for the sphere"
         )
     row = frame.iloc[0]
+    present = [c for c in SPHERE_COVARIANCE_COLUMNS if c in frame.columns]
+    if present and len(present) != len(SPHERE_COVARIANCE_COLUMNS):
+        missing = next(c for c in SPHERE_COVARIANCE_COLUMNS if c not in frame.columns)
+        raise InputError(
+            f"{what} file {Path(path)} has some covariance columns but not {missing!r}; give "
+            "all nine cov_* columns (as honed probe localize --sphere-radius writes them) or none"
+        )
+    covariance = cross = None
+    if present:
+        v = [float(row[c]) for c in SPHERE_COVARIANCE_COLUMNS]
+        covariance = np.array([[v[0], v[1], v[2]], [v[1], v[3], v[4]], [v[2], v[4], v[5]]])
+        cross = np.array(v[6:9])
     try:
         return make_sphere_artifact(
             [float(row["cx"]), float(row["cy"]), float(row["cz"])],
             float(row["radius"]),
             center_stderr=float(row["u_center"]) if "u_center" in frame.columns else 0.0,
+            center_covariance=covariance,
             radius_stderr=float(row["u_radius"]) if "u_radius" in frame.columns else 0.0,
+            center_radius_covariance=cross,
         )
     except InputError as exc:
         raise InputError(f"{what} file {Path(path)}, row 2: {exc}") from None
 
 
-def write_sphere_artifact(path: str | os.PathLike[str], sphere: SphereArtifact) -> Path:
+def write_sphere_artifact(
+    path: str | os.PathLike[str], sphere: SphereArtifact, *, covariance: bool | None = None
+) -> Path:
     """Write ``cx,cy,cz,radius,u_center,u_radius`` (atomic; u_center is the largest of the
-    three coordinate uncertainties, so a file never understates it)."""
+    three coordinate uncertainties, so a reader of these columns alone never understates it).
+
+    With ``covariance`` (default: when the centre's covariance is not ``u²·I`` or it is
+    correlated with the radius) the nine :data:`SPHERE_COVARIANCE_COLUMNS` follow, and
+    :func:`read_sphere_artifact` restores the covariances exactly from them.
+    """
     c = sphere.center
-    frame = pd.DataFrame(
-        {
-            "cx": [c[0]],
-            "cy": [c[1]],
-            "cz": [c[2]],
-            "radius": [sphere.radius],
-            "u_center": [float(np.max(sphere.center_stderr))],
-            "u_radius": [sphere.radius_stderr],
-        }
-    )
-    return write_table(path, frame, float_format="%.15g")
+    data: dict[str, list[float]] = {
+        "cx": [c[0]],
+        "cy": [c[1]],
+        "cz": [c[2]],
+        "radius": [sphere.radius],
+        "u_center": [float(np.max(sphere.center_stderr))],
+        "u_radius": [sphere.radius_stderr],
+    }
+    C = np.asarray(sphere.center_covariance, dtype=float)
+    x = np.asarray(sphere.center_radius_covariance, dtype=float)
+    if covariance is None:
+        covariance = bool(
+            np.any(x != 0) or np.any(C != np.diag(np.full(3, float(np.max(np.diag(C))))))
+        )
+    if covariance:
+        values = [C[0, 0], C[0, 1], C[0, 2], C[1, 1], C[1, 2], C[2, 2], x[0], x[1], x[2]]
+        data.update({k: [float(v)] for k, v in zip(SPHERE_COVARIANCE_COLUMNS, values, strict=True)})
+    return write_table(path, pd.DataFrame(data), float_format="%.17g")
 
 
 def read_sphere_measurements(path: str | os.PathLike[str]) -> Measurements:

@@ -16,6 +16,7 @@ from honed.probe.model import Measurements
 from honed.probe.performance import PerformanceTest
 from honed.probe.qualify import QualificationRecord
 from honed.probe.simulate import TABLE1, Experiment
+from honed.probe.sphere import SphereLocalization
 from honed.probe.validate import Validation, ValidationUncertainty
 from honed.report.figures import figure_to_svg, new_figure
 from honed.report.html import Block, Figure, KeyValues, Pre, Section, Table, Text
@@ -30,6 +31,7 @@ __all__ = [
     "performance_section",
     "qualification_section",
     "qualification_sheet",
+    "sphere_localization_section",
     "studentized_figure",
     "validation_section",
     "validation_uncertainty_section",
@@ -348,6 +350,43 @@ def localization_section(
             digits=9,
         )
     ]
+    blocks.extend(Text(f"Warning: {w}") for w in loc.warnings)
+    return Section(title, blocks, level=level)
+
+
+def sphere_localization_section(
+    loc: SphereLocalization, *, title: str = "Reference sphere localization", level: int = 2
+) -> Section:
+    """Centre and radius of a reference sphere from touch points, with uncertainties."""
+    art = loc.artifact
+    blocks: list[Block] = [
+        KeyValues(
+            {
+                "centre c [mm]": ", ".join(f"{v:.6f}" for v in art.center),
+                "u(c) [µm]": ", ".join(f"{v * 1e3:.3g}" for v in art.center_stderr),
+                f"radius R [mm] ({loc.radius_mode})": f"{art.radius:.6f}",
+                "u(R) [µm]": art.radius_stderr * 1e3,
+                "touch points": loc.n_points,
+                "residual rms [µm]": loc.residual_rms * 1e3,
+                "noise estimate [µm]": loc.sigma * 1e3,
+                "loss": loc.loss,
+                "tip radius r_T [mm]": loc.tip_radius,
+            },
+            caption="Tip centres on the sphere of radius R + r_T about c (Eq. 1 for a sphere).",
+        )
+    ]
+    if loc.outliers:
+        blocks.append(
+            Table(
+                ["data row", "residual [µm]", "studentized [1]", "leverage [1]", "weight [1]"],
+                [
+                    [o.index, o.residual * 1e3, o.studentized, o.leverage, o.weight]
+                    for o in loc.outliers
+                ],  # fmt: skip
+                caption="Touch points flagged by the outlier test (data row of the touch file).",
+                digits=4,
+            )
+        )
     blocks.extend(Text(f"Warning: {w}") for w in loc.warnings)
     return Section(title, blocks, level=level)
 

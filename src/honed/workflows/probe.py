@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from honed.probe.planes import GaugeBlock
     from honed.probe.qualify import QualificationRecord
     from honed.probe.simulate import Experiment, TableSummary
-    from honed.probe.sphere import SphereArtifact
+    from honed.probe.sphere import SphereArtifact, SphereLocalization
     from honed.probe.uncertainty import UncertaintyEvaluation
     from honed.probe.validate import Validation
     from honed.report.html import Section
@@ -49,6 +49,7 @@ __all__ = [
     "ProbeDesign",
     "ProbeLocalization",
     "ProbeSimulation",
+    "ProbeSphereLocalization",
     "ProbeUncertainty",
     "ProbeValidation",
     "SIMULATED_ARTIFACTS",
@@ -185,34 +186,108 @@ class ProbeLocalization(Outcome):
         return [localization_section(self.localization)]
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ProbeSphereLocalization(Outcome):
+    """A reference sphere's centre from touch-probe points (``honed probe localize
+    --sphere-radius``); ``to_dict()`` is the localization with the SPHERE file's values."""
+
+    localization: SphereLocalization
+    output: str | None = None
+    report_title: ClassVar[str] = "honed probe localize"
+
+    def _document(self) -> dict[str, Any]:
+        return self.localization.to_dict()
+
+    def summary(self) -> str:
+        loc = self.localization
+        art = loc.artifact
+        u = art.center_stderr
+        lines = [
+            f"reference sphere localized from {loc.n_points} touch points (loss {loc.loss}, "
+            f"tip radius {loc.tip_radius:g} mm)",
+            "  centre c = ["
+            + ", ".join(f"{v:.6f}" for v in art.center)
+            + "] mm  ± ["
+            + ", ".join(f"{v * 1e3:.3g}" for v in u)
+            + "] µm",
+            f"  radius R = {art.radius:.6f} mm ({loc.radius_mode}) ± "
+            f"{art.radius_stderr * 1e3:.3g} µm; residual rms {loc.residual_rms * 1e3:.4g} µm; "
+            f"{len(loc.outliers)} outlier(s)",
+        ]
+        lines.extend(f"  warning: {w}" for w in loc.warnings)
+        return _written("\n".join(lines), "sphere artifact", self.output)
+
+    def report_sections(self, *, progress: Progress | None = None) -> list[Section]:
+        from honed.report.probe import sphere_localization_section
+
+        return [sphere_localization_section(self.localization)]
+
+
 def localize(
     touch: PathLike | TouchPoints | Any,
     *,
     tip_radius: float,
     tip_offset: Sequence[float],
     output: PathLike | None = None,
-) -> ProbeLocalization:
-    """Fit the facet planes of an artifact from touch-probe points (Eq. 1).
+    loss: str = "linear",
+    sphere_radius: float | None = None,
+    radius_stderr: float = 0.0,
+) -> ProbeLocalization | ProbeSphereLocalization:
+    """Fit the facet planes of an artifact (Eq. 1), or a reference sphere's centre, from
+    touch-probe points.
 
     Parameters
     ----------
     touch : path-like, TouchPoints or DataFrame
         ``facet,qx,qy,qz`` [mm]: quill positions where the touch probe triggered (a DataFrame
-        or mapping is matched by column name).
+        or mapping is matched by column name; facet ids are ignored for a sphere).
     tip_radius : float
         Tip radius r_T [mm], >= 0.
     tip_offset : sequence of 3 float
         Touch-probe offset t_T [mm].
     output : path-like, optional
-        Write the artifact file (``facet,nx,ny,nz,d`` with covariances) here.
+        Write the artifact file here: ``facet,nx,ny,nz,d`` with covariances, or for a sphere
+        ``cx,cy,cz,radius,u_center,u_radius`` with the nine ``cov_*`` columns.
+    loss : {"linear", "huber", "soft_l1", "tukey"}
+        Least squares or a robust loss; flagged touch points are named by their data row.
+    sphere_radius : float, optional
+        The certified radius of a reference sphere [mm]: fit its centre with R fixed
+        (:func:`~honed.probe.sphere.localize_sphere`) instead of facet planes.
+    radius_stderr : float
+        Standard uncertainty of the certified radius [mm] (with ``sphere_radius``).
     """
-    from honed.io.probe import write_artifact
+    from honed._validation import check_choice
+    from honed.io.probe import write_artifact, write_sphere_artifact
     from honed.probe.localize import localize_artifact
 
+    check_choice(loss, LOSSES, name="loss")
     if not math.isfinite(tip_radius) or tip_radius < 0:
         raise InputError(f"--tip-radius must be a finite number >= 0 [mm]; got {tip_radius!r}")
     points = _touch_points(touch)
-    loc = localize_artifact(points, tip_radius=tip_radius, tip_offset=tuple(tip_offset))
+    if sphere_radius is not None:
+        from honed.probe.sphere import localize_sphere
+
+        if not math.isfinite(sphere_radius) or sphere_radius <= 0:
+            raise InputError(
+                f"--sphere-radius must be the sphere's certified radius, a number > 0 [mm]; "
+                f"got {sphere_radius!r}"
+            )
+        sloc = localize_sphere(
+            points,
+            tip_radius=tip_radius,
+            tip_offset=tuple(tip_offset),
+            radius=sphere_radius,
+            radius_stderr=radius_stderr,
+            loss=loss,
+        )
+        if output is not None:
+            write_sphere_artifact(output, sloc.artifact, covariance=True)
+        return ProbeSphereLocalization(
+            localization=sloc, output=None if output is None else str(output)
+        )
+    if radius_stderr:
+        raise InputError("--u-radius is for --sphere-radius; add the radius or drop --u-radius")
+    loc = localize_artifact(points, tip_radius=tip_radius, tip_offset=tuple(tip_offset), loss=loss)
     if output is not None:
         write_artifact(output, loc.artifact)
     return ProbeLocalization(localization=loc, output=None if output is None else str(output))
@@ -1428,6 +1503,10 @@ SIMULATED_ARTIFACTS = ("sphere", "unknown-planes")
 OUTLIER_SIGMAS = (10.0, 30.0)
 #: Length of the simulated gauge block [mm].
 GAUGE_BLOCK_MM = 10.0
+#: The simulated touch probe (as in the paper's validation) and the sphere's certificate [mm].
+TIP_OFFSET_MM = (0.0, 0.0, -120.0)
+TIP_RADIUS_MM = 0.5
+SPHERE_U_RADIUS_MM = 0.0002
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -1495,8 +1574,11 @@ def simulate_artifact(
     """Simulate calibration readings on a reference sphere or on facets of unknown planes.
 
     ``artifact="sphere"``: a 25 mm sphere (centre (250, 180, −320) mm, certified radius
-    12.5 mm, u_center = 0.5 µm, u_radius = 0.2 µm) read in 17 directions up to 40° from the
-    beam at γ = −2, 0 and 2 mm: ``sphere.csv`` and ``sphere_readings.csv`` (``qx,qy,qz,gamma``).
+    12.5 mm with u_radius = 0.2 µm, the true radius drawn within it) touch-probed at 25 points
+    (``touch_sphere.csv``, touch-probe noise of Table 1, tip 0.5 mm at (0, 0, −120) mm) and
+    localized (``sphere.csv`` with its covariance columns, as ``honed probe localize
+    --sphere-radius 12.5 --u-radius 0.0002`` writes it), then read in 17 directions up to 40°
+    from the beam at γ = −2, 0 and 2 mm (``sphere_readings.csv``, ``qx,qy,qz,gamma``).
     ``artifact="unknown-planes"``: a four-facet pyramid (α = 55°) with 12 readings per facet
     and a fifth facet, the top of a 10 mm gauge block wrung to facet 1: ``planes_readings.csv``
     (``facet,qx,qy,qz,gamma``), ``known.csv`` (facet 1's plane, as touch-probed) and
@@ -1529,6 +1611,7 @@ def simulate_artifact(
         make_polyhedron,
         plant_outliers,
         simulate_sphere_measurements,
+        simulate_sphere_touch_points,
     )
     from honed.probe.sphere import make_sphere_artifact, sphere_directions
 
@@ -1550,21 +1633,39 @@ def simulate_artifact(
     files: list[Path] = []
     truth: dict[str, Any] = {"t": t.tolist(), "a": a.tolist(), "noise_gamma": noise}
     if artifact == "sphere":
-        sphere = make_sphere_artifact(
-            [250.0, 180.0, -320.0], 12.5, center_stderr=0.0005, radius_stderr=0.0002
-        )
+        import warnings
+
+        from honed.errors import HonedWarning
+        from honed.io.probe import write_touch_points
+        from honed.probe.sphere import localize_sphere
+
+        radius = 12.5 + SPHERE_U_RADIUS_MM * float(gen.standard_normal())  # within its cert.
+        true = make_sphere_artifact([250.0, 180.0, -320.0], radius)
+        touch = simulate_sphere_touch_points(
+            true, tip_offset=TIP_OFFSET_MM, tip_radius=TIP_RADIUS_MM, n_points=25, cap_deg=80.0,
+            noise=PROBE_NOISE["touch"], rng=gen,
+        )  # fmt: skip
+        with (
+            warnings.catch_warnings()
+        ):  # a touch point flagged by chance: the user's localize shows it
+            warnings.simplefilter("ignore", HonedWarning)
+            sphere = localize_sphere(
+                touch, tip_radius=TIP_RADIUS_MM, tip_offset=TIP_OFFSET_MM, radius=12.5,
+                radius_stderr=SPHERE_U_RADIUS_MM,
+            ).artifact  # fmt: skip
         clean = simulate_sphere_measurements(
-            sphere, t=t, a=a, directions=sphere_directions(a, theta_max_deg=40.0),
+            true, t=t, a=a, directions=sphere_directions(a, theta_max_deg=40.0),
             gamma=[-2.0, 0.0, 2.0], noise_gamma=noise, rng=gen,
         )  # fmt: skip
         meas, where = plant_outliers(clean, fraction=float(outliers), size=size, rng=gen)
-        files.append(write_sphere_artifact(folder / "sphere.csv", sphere))
+        files.append(write_touch_points(folder / "touch_sphere.csv", touch))
+        files.append(write_sphere_artifact(folder / "sphere.csv", sphere, covariance=True))
         q = meas.quill
         import pandas as pd
 
         frame = pd.DataFrame({"qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "gamma": meas.gamma})
         files.append(write_table(folder / "sphere_readings.csv", frame, float_format="%.12g"))
-        truth["sphere"] = {"center": sphere.center.tolist(), "radius": sphere.radius}
+        truth["sphere"] = {"center": true.center.tolist(), "radius": radius}
     else:
         body = make_polyhedron(apex=(250.0, 180.0, -320.0), n_facets=4, facet_angle_deg=55.0)
         art = body.artifact
