@@ -20,6 +20,8 @@ import pytest
 
 from honed.errors import InputError
 
+#: The calibrations warn about the planted outliers by design (checked in the text).
+pytestmark = pytest.mark.filterwarnings("ignore::honed.errors.HonedWarning")
 Run = Callable[[Sequence[str]], tuple[int, str, str]]
 
 T = np.array([30.0, -20.0, -95.0])
@@ -460,3 +462,18 @@ def test_sphere_file_covariance_columns_round_trip(tmp_path: Path) -> None:
         InputError, match=r"bad.csv has some covariance columns but not 'cov_cx_cy'"
     ):
         read_sphere_artifact(tmp_path / "bad.csv")
+
+
+def test_outputs_and_limits_are_checked_before_any_work(files, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from honed.workflows.probe import calibrate
+
+    qif = tmp_path / "cal.qif"
+    with pytest.raises(InputError, match=r"output path .* is a folder; give a file name"):
+        calibrate(_path(files, "poly_readings.csv"), artifact=_path(files, "poly.csv"), qif=qif,
+                  sheet=tmp_path, limits=_path(files, "LIMITS.toml"))  # fmt: skip
+    assert not qif.exists()
+    (tmp_path / "bad.toml").write_text("max_residual_rms = 5\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"unknown limit 'max_residual_rms'; valid keys are"):
+        calibrate(_path(files, "poly_readings.csv"), artifact=_path(files, "poly.csv"), qif=qif,
+                  limits=tmp_path / "bad.toml")  # fmt: skip
+    assert not qif.exists()

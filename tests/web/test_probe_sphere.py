@@ -11,6 +11,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+#: The calibrations warn about the planted outliers by design (checked in the text).
+pytestmark = pytest.mark.filterwarnings("ignore::honed.errors.HonedWarning")
 QIF_XSD = Path(__file__).parents[1] / "data" / "qif3"
 
 

@@ -471,21 +471,21 @@ def _sheet_limits_qif(
     cal: ProbeCalibration,
     *,
     budget: Any,
-    limits: PathLike | None,
+    limits: Any,
     meta: Mapping[str, str] | None,
     inputs: Mapping[str, PathLike],
     master: str,
     qif: PathLike | None,
     sheet: PathLike | None,
 ) -> QualificationRecord:
-    """The qualification record (with limits), then the QIF document and the sheet."""
-    from honed.io.limits import read_limits
+    """The qualification record (with :class:`~honed.probe.qualify.Limits`), then the QIF
+    document and the sheet."""
     from honed.probe.qualify import qualify_calibration
 
     record = qualify_calibration(
         cal,
         budget=budget,
-        limits=read_limits(limits) if limits is not None else None,
+        limits=limits,
         meta={k: v for k, v in (meta or {}).items() if v},
         inputs=dict(inputs),
     )
@@ -684,10 +684,16 @@ def calibrate(
         The readings cannot determine the probe (the condition is named).
     """
     from honed._validation import check_choice
+    from honed.io.atomic import resolve_output
+    from honed.io.limits import read_limits
     from honed.probe.calibrate import calibrate_probe
 
     check_choice(planes, PLANES, name="planes")
     check_choice(loss, LOSSES, name="loss")
+    for target in (output, qif, sheet):
+        if target is not None:
+            resolve_output(target)  # a folder, or a path under a file: refused before any work
+    acceptance = read_limits(limits) if limits is not None else None
     refs = [reference] if isinstance(reference, str | os.PathLike) else list(reference)
     budget = None
     if planes == "unknown":
@@ -777,7 +783,7 @@ def calibrate(
         record = _sheet_limits_qif(
             cal,
             budget=budget,
-            limits=limits,
+            limits=acceptance,
             meta=meta,
             inputs=inputs,
             master=master,
