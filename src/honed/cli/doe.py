@@ -128,7 +128,10 @@ ReduceMethodOption = Annotated[
 ]
 LevelOption = Annotated[
     float,
-    typer.Option("--level", help="Confidence level of intervals and critical values (0 to 1)."),
+    typer.Option(
+        "--level",
+        help="The confidence level of the intervals and critical values, between 0 and 1.",
+    ),
 ]
 SepOption = Annotated[
     str | None,
@@ -648,7 +651,8 @@ def optimize_cmd(
         Path,
         typer.Argument(
             metavar="SPEC.toml",
-            help="The optimization spec: factors, responses and goals (TOML, docs/doe.md).",
+            help="The optimization spec (TOML, docs/doe.md): factors, responses with goals, "
+            "an optional [region] (sphere, linear constraints) and [options].",
         ),
     ],
     robustness: Annotated[
@@ -669,7 +673,23 @@ def optimize_cmd(
             "v=0.5; repeat or comma-separate.",
         ),
     ] = None,
-    level: LevelOption = 0.95,
+    level: Annotated[
+        float | None,
+        typer.Option(
+            "--level",
+            help="The confidence level of the intervals at the optimum and of the pessimistic "
+            "bounds, 0 to 1 (default: the spec's [options] level, else 0.95).",
+            show_default=False,
+        ),
+    ] = None,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict",
+            help="Refuse a fitted model that drives the optimum when it has significant lack "
+            "of fit (p < 0.05) or a negative predicted R² (without it, a warning).",
+        ),
+    ] = False,
     scheduler: SchedulerOption = None,
     store: StoreOption = None,
     json_output: JsonOption = False,
@@ -686,6 +706,7 @@ def optimize_cmd(
             robustness=robustness,
             setting_sd=parse_setting_sd(setting_sd or []),
             level=level,
+            strict=strict,
             scheduler=scheduler,
             progress=terminal_progress(quiet=quiet),
         )
