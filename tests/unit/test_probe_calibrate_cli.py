@@ -200,6 +200,7 @@ def test_report_of_a_sphere_calibration(run: Run, files, tmp_path) -> None:  # t
     assert "report written to" in out
 
 
+@pytest.mark.slow
 def test_limits_qif_and_sheet_on_a_polyhedron(run: Run, files, tmp_path) -> None:  # type: ignore[no-untyped-def]
     from honed.io.qif import read_qif
 
@@ -342,6 +343,7 @@ def test_sphere_frame_with_two_rows_is_refused(files) -> None:  # type: ignore[n
         calibrate(files["sphere_frame"], artifact=two)
 
 
+@pytest.mark.slow
 def test_store_keeps_the_loss_and_the_verdict(run: Run, files, tmp_path) -> None:  # type: ignore[no-untyped-def]
     db = str(tmp_path / "lab.sqlite3")
     base = ["probe", "calibrate", _path(files, "poly_readings.csv"), "--artifact",
