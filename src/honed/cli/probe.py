@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from honed.cli._common import (
+    STATE,
     JsonOption,
     QuietOption,
     ReportOption,
@@ -97,15 +98,48 @@ def localize(
         Path | None,
         typer.Option("-o", "--output", metavar="ART.csv", help="Write the artifact file."),
     ] = None,
+    loss: Annotated[
+        str,
+        typer.Option(
+            "--loss",
+            help="Loss: linear (least squares), huber, soft_l1 or tukey (robust; flagged touch "
+            "points are named by their data row).",
+        ),
+    ] = "linear",
+    sphere_radius: Annotated[
+        float | None,
+        typer.Option(
+            "--sphere-radius",
+            metavar="MM",
+            help="Localize a reference sphere of this certified radius [mm] instead of facet "
+            "planes; -o then writes the SPHERE.csv that probe calibrate --artifact reads.",
+        ),
+    ] = None,
+    u_radius: Annotated[
+        float,
+        typer.Option(
+            "--u-radius",
+            metavar="MM",
+            help="Standard uncertainty of the certified radius [mm], with --sphere-radius.",
+        ),
+    ] = 0.0,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
-    """Fit the facet planes of an artifact from touch-probe points (Eq. 1)."""
+    """Fit the facet planes of an artifact (Eq. 1), or a reference sphere, from touch-probe points."""
     from honed.workflows import probe
 
     offset = parse_vector(tip_offset, name="--tip-offset")
     with running() as caught:
-        result = probe.localize(touch_file, tip_radius=tip_radius, tip_offset=offset, output=output)
+        result = probe.localize(
+            touch_file,
+            tip_radius=tip_radius,
+            tip_offset=offset,
+            output=output,
+            loss=loss,
+            sphere_radius=sphere_radius,
+            radius_stderr=u_radius,
+        )
     emit(result, json_output=json_output, report=report, warnings=caught)
 
 
@@ -114,23 +148,54 @@ def calibrate(
     measurements_file: Annotated[
         Path,
         typer.Argument(
-            metavar="MEAS.csv", help="PLT readings: CSV with columns facet,qx,qy,qz,gamma [mm]."
+            metavar="MEAS.csv",
+            help="PLT readings: CSV with columns facet,qx,qy,qz,gamma [mm] (on a sphere "
+            "qx,qy,qz,gamma; a facet column is then ignored).",
         ),
     ],
     artifact_file: Annotated[
-        Path,
+        Path | None,
         typer.Option(
             "--artifact",
             metavar="ART.csv",
-            help="Localized artifact: CSV with columns facet,nx,ny,nz,d [1, mm].",
+            help="Artifact: a localized polyhedron (columns facet,nx,ny,nz,d [1, mm]) or a "
+            "reference sphere (one row cx,cy,cz,radius[,u_center,u_radius] [mm]), told apart "
+            "by the header.",
         ),
-    ],
+    ] = None,
+    planes: Annotated[
+        str,
+        typer.Option(
+            "--planes",
+            help="Facet planes: known (from --artifact) or unknown (estimated with the probe "
+            "from the readings, with --reference).",
+        ),
+    ] = "known",
+    references: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--reference",
+            metavar="FILE|gauge:TOP,BASE,LENGTH",
+            help="With --planes unknown: known facets (a facet,nx,ny,nz,d file) or gauge "
+            "blocks (a top,base,length file, or gauge:TOP,BASE,LENGTH for a LENGTH mm block "
+            "wrung to facet BASE whose top face is facet TOP); repeat it for more.",
+        ),
+    ] = None,
     method: Annotated[
-        str, typer.Option("--method", help="Solution: linear (Eqs. 4-9) or unit (|a| = 1).")
+        str,
+        typer.Option("--method", help="Solution: linear (Eqs. 4-9) or unit (|a| = 1)."),
+    ] = "linear",
+    loss: Annotated[
+        str,
+        typer.Option(
+            "--loss",
+            help="Loss: linear (least squares), huber, soft_l1 or tukey (robust; flagged "
+            "readings are named by their data row).",
+        ),
     ] = "linear",
     theta_max: Annotated[
         float | None,
-        typer.Option("--theta-max", metavar="DEG", help="Warn above this approach angle."),
+        typer.Option("--theta-max", metavar="DEG", help="Warn above this approach angle [deg]."),
     ] = None,
     t_reference: Annotated[
         str,
@@ -138,28 +203,77 @@ def calibrate(
             "--t-reference", help="Where t refers to: quill (Eq. 2) or mid (the mean reading)."
         ),
     ] = "quill",
+    t_nominal: Annotated[
+        str | None,
+        typer.Option(
+            "--t-nominal",
+            metavar="X,Y,Z",
+            help="With --planes unknown: the value of t along the directions the references "
+            "leave undetermined [mm] (default 0,0,0).",
+        ),
+    ] = None,
     output: Annotated[
         Path | None,
         typer.Option("-o", "--output", metavar="CAL.json", help="Write the calibration JSON."),
+    ] = None,
+    limits: Annotated[
+        Path | None,
+        typer.Option(
+            "--limits",
+            metavar="LIMITS.toml",
+            help="Judge the calibration against these acceptance limits; the verdict goes to "
+            "the JSON (qualification), the report and the store.",
+        ),
+    ] = None,
+    qif: Annotated[
+        Path | None,
+        typer.Option(
+            "--qif",
+            metavar="FILE.qif",
+            help="Write a QIF 3 document of the calibration and its qualification record.",
+        ),
+    ] = None,
+    sheet: Annotated[
+        Path | None,
+        typer.Option(
+            "--sheet",
+            metavar="FILE.html",
+            help="Write the one-page qualification sheet (HTML, prints on one A4 page).",
+        ),
     ] = None,
     store: StoreOption = None,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
-    """Calibrate a PLT probe (t, a) from readings on a localized polyhedron."""
+    """Calibrate a PLT probe (t, a) on a localized polyhedron, a reference sphere or unknown planes."""
     from honed.workflows import probe
 
+    nominal = None if t_nominal is None else parse_vector(t_nominal, name="--t-nominal")
+    refs = list(references or [])
     target = open_recording(store)
     with running() as caught:
         result = probe.calibrate(
             measurements_file,
             artifact=artifact_file,
+            planes=planes,
+            reference=[r if r.startswith(probe.GAUGE_PREFIX) else Path(r) for r in refs],
             method=method,
+            loss=loss,
             theta_max_deg=theta_max,
             t_reference=t_reference,
+            t_nominal=nominal,
             output=output,
+            limits=limits,
+            meta=STATE.meta,
+            qif=qif,
+            sheet=sheet,
         )
-        stored = record(result, target, inputs=[measurements_file, artifact_file])
+        files = [
+            measurements_file,
+            artifact_file,
+            *(Path(r) for r in refs if not r.startswith(probe.GAUGE_PREFIX)),
+        ]
+        stored = record(result, target, inputs=files)
     emit(result, json_output=json_output, report=report, warnings=caught)
     show_stored(stored)
 
@@ -255,14 +369,51 @@ def simulate(
         int,
         typer.Option("--runs", help="Also summarize Tables 2-4 over this many seeds (medians)."),
     ] = 1,
+    artifact: Annotated[
+        str,
+        typer.Option(
+            "--artifact",
+            help="What is simulated: polyhedron (the paper's nine-step validation), sphere "
+            "(readings on a reference sphere) or unknown-planes (a pyramid with one known "
+            "facet and a gauge block).",
+        ),
+    ] = "polyhedron",
+    outliers: Annotated[
+        float,
+        typer.Option(
+            "--outliers",
+            metavar="FRACTION",
+            help="With --artifact sphere or unknown-planes: give this fraction of the readings "
+            "a gross error of 10-30 times the reading noise (their data rows go to truth.json).",
+        ),
+    ] = 0.0,
     json_output: JsonOption = False,
     report: ReportOption = None,
 ) -> None:
     """Simulate the paper's nine-step validation and write its data files."""
+    from honed._validation import check_choice
     from honed.workflows import probe
 
+    check_choice(artifact, ("polyhedron", *probe.SIMULATED_ARTIFACTS), name="--artifact")
     with running() as caught:
-        result = probe.simulate(out=out, probe=probe_name, rng=seed, method=method, runs=runs)
+        if artifact == "polyhedron":
+            if outliers:
+                raise InputError(
+                    "--outliers is for --artifact sphere or unknown-planes; add one of them or "
+                    "drop --outliers"
+                )
+            result: Any = probe.simulate(
+                out=out, probe=probe_name, rng=seed, method=method, runs=runs
+            )
+        else:
+            if runs != 1:
+                raise InputError(
+                    f"--runs is for the paper's validation (--artifact polyhedron); drop it "
+                    f"with --artifact {artifact}"
+                )
+            result = probe.simulate_artifact(
+                out=out, artifact=artifact, probe=probe_name, rng=seed, outliers=outliers
+            )
     emit(result, json_output=json_output, report=report, warnings=caught)
 
 
