@@ -41,11 +41,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
+from scipy.special import stdtrit  # Student's t quantile, as scipy.stats.t.ppf(q, df)
 
 from honed._results import Result
 from honed._validation import check_choice
@@ -87,12 +88,16 @@ TUNING: dict[str, float] = {"huber": 1.345, "soft_l1": 1.345, "tukey": 4.685}
 #: with normally distributed reading errors flags at least one reading.
 DEFAULT_OUTLIER_ALPHA = 0.01
 
+#: The standard normal of the standard library: scipy.stats (0.6 s to import) is loaded only by
+#: the functions that need Student's t.
+_NORMAL = NormalDist()
+
 #: 1/Φ⁻¹(3/4): median(|r|)·MAD_CONSISTENCY estimates σ for normal errors.
-MAD_CONSISTENCY = float(1.0 / stats.norm.ppf(0.75))
+MAD_CONSISTENCY = 1.0 / _NORMAL.inv_cdf(0.75)
 
 
 #: sd of a standard normal truncated to ±2.5: sqrt(1 − 2·2.5 φ(2.5)/(2Φ(2.5) − 1)).
-_TRIMMED_SD = float(np.sqrt(1.0 - 2 * 2.5 * stats.norm.pdf(2.5) / (2 * stats.norm.cdf(2.5) - 1.0)))
+_TRIMMED_SD = float(np.sqrt(1.0 - 2 * 2.5 * _NORMAL.pdf(2.5) / (2 * _NORMAL.cdf(2.5) - 1.0)))
 
 
 def check_alpha(alpha: float) -> float:
@@ -153,7 +158,7 @@ def lms_scale(q_h: float, n: int, h: int, p: int) -> float:
     Rousseeuw & Leroy (1987), Eq. 5.1.2, with the normal quantile of the h-th of n residuals
     in place of the median's: σ = (1 + 5/(n − p)) √q_h / Φ⁻¹((1 + h/n)/2).
     """
-    return float((1.0 + 5.0 / (n - p)) * np.sqrt(q_h) / stats.norm.ppf(0.5 + 0.5 * h / n))
+    return float((1.0 + 5.0 / (n - p)) * np.sqrt(q_h) / _NORMAL.inv_cdf(0.5 + 0.5 * h / n))
 
 
 def _small(step: NDArray[np.floating[Any]], x: FloatArray, tol: float) -> bool:
@@ -542,7 +547,7 @@ def _deletion_test(
     dofs[candidates] = float(dof_c)
     with np.errstate(invalid="ignore"):
         crit = np.where(
-            np.isfinite(dofs), stats.t.ppf(level, np.where(np.isfinite(dofs), dofs, 1)), np.nan
+            np.isfinite(dofs), stdtrit(np.where(np.isfinite(dofs), dofs, 1), level), np.nan
         )
         flagged = np.isfinite(stud) & (np.abs(stud) > crit)
     return stud, dofs, flagged
@@ -586,7 +591,7 @@ def diagnose_residuals(
     if loss == "linear":
         statistic = "externally studentized residual, Student t(n - p - 1), Bonferroni"
         stud, _ = _studentized_ls(r, h, dof)
-        critical = float(stats.t.ppf(level, dof - 1)) if dof >= 2 else nan
+        critical = float(stdtrit(dof - 1, level)) if dof >= 2 else nan
         with np.errstate(invalid="ignore"):
             flagged = np.flatnonzero(np.isfinite(stud) & (np.abs(stud) > critical))
     elif exact_level > 0 and scale <= exact_level and dof >= 1:
@@ -603,7 +608,7 @@ def diagnose_residuals(
             stud, critical, flagged = np.full(n, nan), nan, np.zeros(0, np.int64)
         else:
             safe = np.sqrt(np.clip(1.0 - h, 1e-12, None))
-            candidates = np.abs(r / (scale * safe)) > float(stats.norm.ppf(level))
+            candidates = np.abs(r / (scale * safe)) > _NORMAL.inv_cdf(level)
             stud = np.full(n, nan)
             for _ in range(10):
                 stud, _, flagged_mask = _deletion_test(r, J, candidates, level)
@@ -612,7 +617,7 @@ def diagnose_residuals(
                 candidates = flagged_mask
             p = J.shape[1]
             dof_c = int((~candidates).sum()) - p
-            critical = float(stats.t.ppf(level, dof_c - 1)) if dof_c >= 2 else nan
+            critical = float(stdtrit(dof_c - 1, level)) if dof_c >= 2 else nan
             flagged = np.flatnonzero(candidates) if dof_c >= 2 else np.zeros(0, np.int64)
     return ResidualDiagnostics(
         leverage=h,
