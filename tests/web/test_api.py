@@ -319,7 +319,9 @@ def probe_ws(client: Any) -> str:
     )
 
 
-def test_qualify_matches_the_calibration_workflow(client: Any, probe_ws: str) -> None:
+def test_qualify_matches_the_calibration_workflow(
+    client: Any, probe_ws: str, store_url: str
+) -> None:
     from honed.io.qif import read_qif, validate_qif
     from honed.workflows import probe
 
@@ -344,6 +346,22 @@ def test_qualify_matches_the_calibration_workflow(client: Any, probe_ws: str) ->
     sheet = client.get(f"/api/workspaces/{probe_ws}/results/{doc['files']['sheet']}")
     assert "PLT-WEB-1" in sheet.text
     assert all("/" not in str(i.get("path", "")) for i in doc["qualification"]["inputs"])
+    # the command line's record of the same calibration: stored already (one key), with the
+    # page's verdict and expanded uncertainty in its columns
+    from honed.store.queries import list_records, show_record
+    from honed.workflows.store import record_outcome
+
+    cli = probe.calibrate(
+        space.inputs / "measurements.csv",
+        artifact=space.inputs / "artifact.csv",
+        limits=space.inputs / "LIMITS.toml",
+    )
+    inputs = [space.inputs / "measurements.csv", space.inputs / "artifact.csv"]
+    again = record_outcome(cli, store=store_url, inputs=inputs, meta={"probe": "PLT-WEB-1"})
+    assert again.inserted == 0
+    (ref,) = [r["ref"] for r in list_records(store_url, kind="calibration", probe="PLT-WEB-1")]
+    row = show_record(ref, store_url)
+    assert row["verdict"] == "pass" and row["expanded_uncertainty"] > 0, row
 
 
 def test_history_from_the_store(client: Any, store_url: str) -> None:

@@ -751,26 +751,12 @@ def create_app(config: ServeConfig | None = None) -> FastAPI:
         doc = result.to_dict()
         doc["stored"] = None
         if body.record:
-            from honed.store import record
+            from honed.workflows.store import record_outcome
 
             if not body.meta.probe:
                 raise InputError("give the probe ID (meta.probe) to store the calibration")
-            budget = result.budget
-            expanded = float(max(budget.expanded_t)) if budget is not None else None
             fields = {k: v for k, v in body.meta.model_dump().items() if v}
-            stored = record(
-                "calibration",
-                result.calibration,
-                store=cfg.store,
-                inputs=[meas, art],
-                options={
-                    "method": body.method,
-                    **({"loss": body.loss} if body.loss != "linear" else {}),
-                },
-                expanded_uncertainty=expanded,
-                verdict=result.record.verdict,
-                **fields,
-            )
+            stored = record_outcome(result.run, store=cfg.store, inputs=[meas, art], meta=fields)
             doc["stored"] = stored.to_dict()
         for key in ("inputs",):
             qual = doc.get("qualification", {})

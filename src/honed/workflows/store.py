@@ -269,8 +269,12 @@ def _adapt(outcome: Any) -> tuple[str, dict[str, Any], dict[str, Any], dict[str,
         options: dict[str, Any] = {"method": cal.method, "t_reference": cal.t_reference}
         options.update(outcome.settings)  # loss, unknown planes: only when not the default
         record = outcome.qualification
-        verdict = {"verdict": record.verdict} if record is not None and record.checks else {}
-        return "calibration", outcome.to_dict(), options, verdict
+        columns: dict[str, Any] = {}
+        if record is not None:  # the qualification's key figures: U of t, and a judged verdict
+            columns["expanded_uncertainty"] = record.flat()["expanded_uncertainty"]
+            if record.checks:
+                columns["verdict"] = record.verdict
+        return "calibration", outcome.to_dict(), options, columns
     if isinstance(outcome, ProbeValidation):
         return "validation", outcome.to_dict(), {}, {}
     if isinstance(outcome, DoeFit):
@@ -281,7 +285,7 @@ def _adapt(outcome: Any) -> tuple[str, dict[str, Any], dict[str, Any], dict[str,
             for name, lo, hi in zip(fit.factor_names, fit.low, fit.high, strict=True)
         }
         options = {"response": fit.response, "factors": factors, "terms": list(fit.terms)}
-        columns: dict[str, Any] = {
+        columns = {
             "response": fit.response,
             "fits": {fit.response: document},
             "data": {  # the runs as fitted (coded -1..+1 factors; float64 of the long doubles)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -456,8 +456,11 @@ class ProbeQualification(Outcome):
     files: dict[str, str]
     #: ±limit of the outlier test on the studentized residuals [1] (None: no test possible).
     outlier_limit: float | None = None
+    #: The ``honed probe calibrate`` result with this budget and record: what the store keeps
+    #: (:func:`honed.workflows.store.record_outcome`, the same record as the command line's).
+    run: Any = None
 
-    _exclude_from_dict: ClassVar[tuple[str, ...]] = ()
+    _exclude_from_dict: ClassVar[tuple[str, ...]] = ("run",)
     _units: ClassVar[dict[str, str]] = {"residuals": "gamma mm, residual um"}
     report_title: ClassVar[str] = "honed probe qualification"
 
@@ -606,6 +609,7 @@ def qualify_probe(
         record=record,
         residuals=residuals,
         outlier_limit=_finite(data.critical),
+        run=replace(run, qualification=record, budget=budget),
         files={
             "qif": "qualification.qif",
             "sheet": "qualification-sheet.html",
