@@ -467,6 +467,27 @@ def _terms(model: str | Sequence[str]) -> str | list[str]:
     return list(model)
 
 
+def _load_and_fit(
+    data: PathLike | Any,
+    factors: FactorSpec | None,
+    response: str,
+    *,
+    block: str | None,
+    units: Mapping[str, str] | None,
+    sep: str | None,
+    decimal: str | None,
+    sheet: str | int | None,
+    **fit_options: Any,
+) -> tuple[_Loaded, ResponseSurfaceFit, ResponseSurfaceFit | None, dict[str, Any] | None]:
+    """Read the runs and fit one response (``fit``, ``analyze`` and ``predict`` alike)."""
+    if not response:
+        raise InputError("give the response column with --response NAME")
+    loaded = _load(
+        data, factors, [response], block=block, units=units, sep=sep, decimal=decimal, sheet=sheet
+    )
+    return (loaded, *_fit_loaded(loaded, response, block=block, **fit_options))
+
+
 def _fit_loaded(
     loaded: _Loaded,
     response: str,
@@ -1010,18 +1031,18 @@ def fit(
         No response, unreadable data, unknown terms or options (see
         :func:`honed.doe.rsm.fit_response_surface`).
     """
-    if not response:
-        raise InputError("give the response column with --response NAME")
     if lenth not in LENTH_CRITERIA:
         raise InputError(f"--lenth {lenth!r} is not supported; choose me or sme")
-    loaded = _load(
-        data, factors, [response], block=block, units=units, sep=sep, decimal=decimal, sheet=sheet
-    )
-    result, full, info = _fit_loaded(
-        loaded,
+    loaded, result, full, info = _load_and_fit(
+        data,
+        factors,
         response,
-        model=model,
         block=block,
+        units=units,
+        sep=sep,
+        decimal=decimal,
+        sheet=sheet,
+        model=model,
         coding=coding,
         level=level,
         reduce=reduce,
@@ -1159,16 +1180,16 @@ def analyze(
     """
     from honed.doe.analysis import DEFAULT_DISTANCES, analyze_response_surface, steepest_ascent
 
-    if not response:
-        raise InputError("give the response column with --response NAME")
-    loaded = _load(
-        data, factors, [response], block=block, units=units, sep=sep, decimal=decimal, sheet=sheet
-    )
-    result, _, _ = _fit_loaded(
-        loaded,
+    loaded, result, _, _ = _load_and_fit(
+        data,
+        factors,
         response,
-        model=model,
         block=block,
+        units=units,
+        sep=sep,
+        decimal=decimal,
+        sheet=sheet,
+        model=model,
         coding=coding,
         level=level,
         reduce=reduce,
@@ -1377,16 +1398,16 @@ def predict(
     DegenerateError
         A saturated model (no residual degrees of freedom: no interval).
     """
-    if not response:
-        raise InputError("give the response column with --response NAME")
-    loaded = _load(
-        data, factors, [response], block=block, units=units, sep=sep, decimal=decimal, sheet=sheet
-    )
-    result, _, _ = _fit_loaded(
-        loaded,
+    loaded, result, _, _ = _load_and_fit(
+        data,
+        factors,
         response,
-        model=model,
         block=block,
+        units=units,
+        sep=sep,
+        decimal=decimal,
+        sheet=sheet,
+        model=model,
         coding=coding,
         level=level,
         reduce=reduce,
