@@ -287,11 +287,9 @@ class ProbeCalibration(Result):
         g = np.asarray(gamma, dtype=float) - self.gamma_reference
         return q + self.t + g[..., None] * self.a
 
-    def summary(self) -> str:
-        """Plain-text summary."""
-        lines = [
-            f"PLT probe calibration ({self.method}, {self.n_points} readings on "
-            f"{len(self.facets)} facets)",
+    def _estimate_lines(self) -> list[str]:
+        """The summary's t, a and |a| lines with their standard errors."""
+        return [
             "  t = ["
             + ", ".join(f"{v:.6f}" for v in self.t)
             + "] mm  ± ["
@@ -303,6 +301,14 @@ class ProbeCalibration(Result):
             + ", ".join(f"{v:.2g}" for v in self.a_stderr)
             + "]",
             f"  |a| = {self.scale:.8f} ± {self.scale_stderr:.2g}",
+        ]
+
+    def summary(self) -> str:
+        """Plain-text summary."""
+        lines = [
+            f"PLT probe calibration ({self.method}, {self.n_points} readings on "
+            f"{len(self.facets)} facets)",
+            *self._estimate_lines(),
             f"  residual rms = {self.residual_rms * 1e3:.4g} µm, rank {self.rank}, "
             f"κ(G) = {self.condition_number:.4g}, κ(G) at mid stand-off = "
             f"{self.condition_number_mid:.4g}",

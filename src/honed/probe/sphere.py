@@ -814,17 +814,7 @@ class SphereCalibration(ProbeCalibration):
         lines = [
             f"PLT probe calibration on a sphere ({self.method}, {self.n_points} readings, "
             f"R = {self.radius:.6f} mm {self.radius_mode})",
-            "  t = ["
-            + ", ".join(f"{v:.6f}" for v in self.t)
-            + "] mm  ± ["
-            + ", ".join(f"{v:.2g}" for v in self.t_stderr)
-            + "]",
-            "  a = ["
-            + ", ".join(f"{v:.8f}" for v in self.a)
-            + "]  ± ["
-            + ", ".join(f"{v:.2g}" for v in self.a_stderr)
-            + "]",
-            f"  |a| = {self.scale:.8f} ± {self.scale_stderr:.2g}",
+            *self._estimate_lines(),
             f"  residual rms = {self.residual_rms * 1e3:.4g} µm, rank {self.rank}, "
             f"κ = {self.condition_number:.4g} (mid stand-off {self.condition_number_mid:.4g}), "
             f"approach angles {np.min(self.approach_angles_deg):.1f}.."
