@@ -7,8 +7,11 @@
   random numbers the estimator depends on), the exact three-facet solve and the trials kept as
   float32 deviations;
 - floors, measured in the same run: (i) the issue's random-number floor, ``deviates_per_trial``
-  float32 standard normals per trial drawn in one call; (ii) the exact floor, the very deviates
-  a trial draws (normals and the χ² gamma deviates), chunk by chunk into reused arrays.
+  float32 standard normals per trial drawn in one call of numpy's ``standard_normal`` (its
+  ziggurat); (ii) the exact floor, the very deviates a trial draws -- the normals by honed's
+  vectorized Box–Muller (JCGM 101 C.4, about 2.4 times faster than the ziggurat), and the χ²
+  gamma deviates -- chunk by chunk into reused arrays.  Since honed draws its normals faster
+  than numpy does, it can beat floor (i); floor (ii) is the bound for the arithmetic.
 
 The three are checked to agree (standard deviations within Monte Carlo error) before the
 rates are printed.  Then: peak memory of a 10⁷-trial run (a fresh process, ru_maxrss minus the
@@ -29,6 +32,8 @@ import numpy as np
 
 from honed.probe.design import artifact_normals, evaluate_design, layout_gamma, minimax_approach
 from honed.probe.uncertainty import (
+    _fill_standard_normal,
+    _Workspace,
     artifact_covariance_from_sigmas,
     plan_monte_carlo,
     propagate_uncertainty,
@@ -82,22 +87,22 @@ def _load() -> str:
 
 
 def _exact_floor(plan, trials: int, chunk: int = 16_384) -> None:
-    """Draw exactly the deviates of the reduced Monte Carlo, chunk by chunk, into reused arrays."""
+    """Draw exactly the deviates of the reduced Monte Carlo, chunk by chunk, into reused arrays:
+    all the chunk's standard normals by honed's Box–Muller draw, then the χ² gamma deviates."""
     m, r = plan.basis_mask.shape
     q = plan.artifact_sqrt.shape[2]
     shape_g = (plan.chi2_dof / 2.0).astype(np.float32)[:, None]
+    ws = _Workspace()
     bufs = {}
     for start in range(0, trials, chunk):
         size = min(chunk, trials - start)
         rng = np.random.default_rng(start)
-        for name, shape in (("eta", (m, size, q)), ("alpha", (m, size, r))):
-            buf = bufs.setdefault((name, size), np.empty(shape, np.float32))
-            rng.standard_normal(dtype=np.float32, out=buf)
+        normals = bufs.setdefault(
+            ("normals", size), np.empty(m * size * (q + 2 * r + 1), np.float32)
+        )
+        _fill_standard_normal(rng, normals, ws)
         chi2 = bufs.setdefault(("chi2", size), np.empty((m, size), np.float32))
         rng.standard_gamma(shape_g, dtype=np.float32, out=chi2)
-        for name, shape in (("bq", (m, size, r)), ("z", (m, size))):
-            buf = bufs.setdefault((name, size), np.empty(shape, np.float32))
-            rng.standard_normal(dtype=np.float32, out=buf)
 
 
 def _normal_floor(trials: int, deviates: int) -> None:
@@ -220,7 +225,8 @@ def main() -> None:
     exact = n_ours / t_exact
     print(f"random-number floor, {dev} float32 normals per trial in one call: {floor:.3g} trials/s")
     print(
-        f"exact floor, the deviates a trial draws (incl. 3 gamma) in chunks: {exact:.3g} trials/s"
+        f"exact floor, the deviates a trial draws (Box-Muller normals + 3 gamma, in chunks): "
+        f"{exact:.3g} trials/s"
     )
     print(
         f"honed / floor = {ours_rate / floor:.2f}, honed / exact floor = {ours_rate / exact:.2f} "

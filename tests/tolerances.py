@@ -285,3 +285,9 @@ DOE_STATIONARY_EXACT = 1e-9
 #: linear algebra in float64 on coded factors, so they agree to rounding; 1e-9 relative leaves
 #: room for the different summation order of the expanded polynomial.
 WEB_MODEL_RTOL = 1e-9
+
+# Sample statistics of seeded standard-normal deviates (the Monte Carlo's Box–Muller draw)
+# against their exact values: within 5 standard errors of the statistic (two-sided 5.7e-7 for a
+# correct generator, so a seeded test does not fail by chance, while a wrong variance, a lost
+# pair independence or a biased tail is off by tens of standard errors at 10^6 deviates).
+MC_NORMAL_STDERRS = 5.0

@@ -60,6 +60,68 @@ class _State:
 
 STATE = _State()
 
+
+class _DeferredCoercion:
+    """Typer's coercion of one parameter, built only for a value that needs it.
+
+    Typer (0.2x) coerces every parameter's value -- the defaults too -- through a pydantic
+    ``TypeAdapter`` it builds on first use, so any command imports pydantic (about 0.1 s of
+    start-up) even when every value is a string or absent.  This stands in for typer's runtime
+    parameter: a missing value gives what typer's gives (``None``, or ``()`` for a repeated
+    option), a string for a plain ``str`` (or ``str | None``) parameter without a parser passes
+    through as typer's adapter would return it, and anything else is handed to the parameter
+    typer builds (same values, same messages).
+    """
+
+    def __init__(self, descriptor: Any, build: Callable[[Any], Any]) -> None:
+        self._descriptor = descriptor
+        self._build = build
+        self._real: Any = None
+        info = descriptor.parameter_info
+        annotation = descriptor.annotation
+        self._plain_str = (
+            (annotation is str or annotation == (str | None))
+            and descriptor.file_annotation is None
+            and getattr(info, "parser", None) is None
+            and getattr(info, "click_type", None) is None
+        )
+
+    def coerce(self, value: Any, param: Any, ctx: Any) -> Any:
+        repeated = bool(param.multiple or param.nargs == -1)
+        if value is None:
+            return () if repeated else None
+        if self._plain_str and not repeated and type(value) is str:
+            return value
+        if self._real is None:
+            self._real = self._build(self._descriptor)
+        return self._real.coerce(value, param=param, ctx=ctx)
+
+    def __getattr__(self, name: str) -> Any:  # anything else typer may ask of it
+        if self._real is None:
+            self._real = self._build(self._descriptor)
+        return getattr(self._real, name)
+
+
+def _defer_typer_coercion() -> None:
+    """Install :class:`_DeferredCoercion` where typer builds its runtime parameters (a typer
+    without that layer is left alone)."""
+    try:
+        from typer import core as typer_core
+    except ImportError:  # pragma: no cover - typer always has typer.core
+        return
+    build = getattr(typer_core, "build_runtime_param", None)
+    if build is None or getattr(build, "_honed_deferred", False):
+        return
+
+    def deferred(descriptor: Any) -> Any:
+        return _DeferredCoercion(descriptor, build)
+
+    deferred._honed_deferred = True  # type: ignore[attr-defined]
+    typer_core.build_runtime_param = deferred
+
+
+_defer_typer_coercion()
+
 JsonOption = Annotated[
     bool, typer.Option("--json", help="Print the machine-readable result (JSON) on stdout.")
 ]

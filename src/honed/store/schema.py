@@ -15,8 +15,9 @@ The migrations in ``migrations/versions`` build exactly these tables; a test com
 
 from __future__ import annotations
 
+from typing import Any
+
 import sqlalchemy as sa
-from sqlalchemy.dialects import postgresql
 
 __all__ = [
     "CALIBRATIONS",
@@ -28,8 +29,28 @@ __all__ = [
     "VALIDATIONS",
 ]
 
+
+class _JSONType(sa.types.TypeDecorator[Any]):
+    """JSON columns: JSONB on PostgreSQL, JSON text elsewhere.
+
+    The same column types as ``sa.JSON().with_variant(postgresql.JSONB(), "postgresql")``
+    (the migrations' spelling), but the PostgreSQL dialect is imported only when a PostgreSQL
+    database is used: importing it costs about 40 ms of every command's start-up.
+    """
+
+    impl = sa.JSON
+    cache_ok = True
+
+    def load_dialect_impl(self, dialect: Any) -> Any:
+        if dialect.name == "postgresql":
+            from sqlalchemy.dialects.postgresql import JSONB
+
+            return dialect.type_descriptor(JSONB())
+        return dialect.type_descriptor(sa.JSON())
+
+
 #: JSON columns: JSONB on PostgreSQL, JSON text elsewhere.
-JSONType = sa.JSON().with_variant(postgresql.JSONB(), "postgresql")
+JSONType = _JSONType()
 
 METADATA = sa.MetaData()
 

@@ -178,6 +178,31 @@ def _drift(days: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float | N
     return slope, math.sqrt(s2 / sxx)
 
 
+def _days(stamps: list[dt.datetime]) -> NDArray[np.float64]:
+    """Days since the epoch of each time (naive times are UTC, as SQLite returns them).
+
+    The same numbers as ``stamp.replace(tzinfo=UTC).timestamp() / 86400`` one by one (both
+    divide the same whole microseconds by 10⁶), at array speed for 10⁴ naive times.
+    """
+    if all(s.tzinfo is None for s in stamps):
+        micro = np.array(stamps, dtype="datetime64[us]").astype(np.int64)
+        return np.asarray(micro / 1e6 / _SECONDS_PER_DAY, dtype=float)
+    return np.array(
+        [
+            (s if s.tzinfo else s.replace(tzinfo=dt.UTC)).timestamp() / _SECONDS_PER_DAY
+            for s in stamps
+        ]
+    )
+
+
+def _iso_all(stamps: list[dt.datetime]) -> tuple[str | None, ...]:
+    """``_iso`` of each time; a naive (UTC) datetime's is its isoformat with ``Z``."""
+    return tuple(
+        s.isoformat() + "Z" if type(s) is dt.datetime and s.tzinfo is None else _iso(s)
+        for s in stamps
+    )
+
+
 def probe_history(
     probe: str,
     store: Store | str | os.PathLike[str] | None = None,
@@ -256,12 +281,7 @@ def probe_history(
         n_base = baseline
     refs = tuple(f"calibration:{r.id}" for r in rows)
     stamps = [r.measured_at or r.recorded_at for r in rows]
-    times = np.array(
-        [
-            (s if s.tzinfo else s.replace(tzinfo=dt.UTC)).timestamp() / _SECONDS_PER_DAY
-            for s in stamps
-        ]
-    )
+    times = _days(stamps)
     latest_ref = refs[-1]
     quantities: dict[str, QuantityHistory] = {}
     broken: list[dict[str, Any]] = []
@@ -340,7 +360,7 @@ def probe_history(
         n_calibrations=n,
         n_baseline=n_base,
         refs=refs,
-        measured_at=tuple(_iso(s) for s in stamps),
+        measured_at=_iso_all(stamps),
         rules=rules,
         quantities=quantities,
         latest={

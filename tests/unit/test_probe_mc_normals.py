@@ -1,0 +1,70 @@
+"""The Monte Carlo's standard normals (Box–Muller, JCGM 101:2008 Annex C.4) against N(0, 1).
+
+Known answers: E z = 0, E z² = 1, E z⁴ = 3, P(|z| > 1.959964) = 0.05 and, for the two normals of
+one Box–Muller pair, E z₁z₂ = 0 and E z₁²z₂² = 1 (independent), each within
+``MC_NORMAL_STDERRS`` standard errors of the statistic at 10⁶ deviates; the largest radius the
+53-bit uniform allows, √(106 ln 2) = 8.5716 standard deviations.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats
+
+from honed.probe.uncertainty import _fill_standard_normal
+from tests.tolerances import MC_NORMAL_STDERRS
+
+N = 1_000_000
+
+
+def _draw(n: int = N, seed: int = 20261215) -> np.ndarray:
+    out = np.full(n, np.nan, dtype=np.float32)
+    return _fill_standard_normal(np.random.default_rng(seed), out).astype(np.float64)
+
+
+def test_moments_and_tail_are_those_of_a_standard_normal():
+    z = _draw()
+    k = MC_NORMAL_STDERRS
+    assert abs(z.mean()) < k / math.sqrt(N)
+    assert abs(np.mean(z**2) - 1.0) < k * math.sqrt(2.0 / N)  # Var z² = 2
+    assert abs(np.mean(z**4) - 3.0) < k * math.sqrt(96.0 / N)  # Var z⁴ = 105 − 9
+    p = 0.05
+    assert abs(np.mean(np.abs(z) > 1.959963985) - p) < k * math.sqrt(p * (1 - p) / N)
+    assert stats.kstest(z, "norm").pvalue > 1e-4
+
+
+def test_the_two_normals_of_a_pair_are_independent():
+    z = _draw()
+    z1, z2 = z[: N // 2], z[N // 2 :]  # cosines and sines of the same (R, Θ)
+    half = N // 2
+    k = MC_NORMAL_STDERRS
+    assert abs(np.mean(z1 * z2)) < k / math.sqrt(half)  # Var z₁z₂ = 1
+    assert abs(np.mean(z1**2 * z2**2) - 1.0) < k * math.sqrt(8.0 / half)  # Var z₁²z₂² = 9 − 1
+
+
+class _Extreme:
+    """A generator stub: the largest double below 1 for the radius, 0 for the angle."""
+
+    def random(self, *, out, dtype=np.float64):
+        out[...] = 1.0 - 2.0**-53 if out.dtype == np.float64 else 0.0
+        return out
+
+
+def test_the_tail_reaches_the_largest_radius_of_a_53_bit_uniform():
+    out = _fill_standard_normal(_Extreme(), np.empty(3, np.float32))  # type: ignore[arg-type]
+    assert math.isclose(float(out[0]), math.sqrt(106.0 * math.log(2.0)), rel_tol=1e-6)
+    assert out[2] == 0.0  # sin 0: the odd last entry is a sine of its own pair
+
+
+def test_every_entry_of_an_odd_or_multidimensional_array_is_filled():
+    for shape in ((7,), (3, 5, 4), (1,)):
+        out = np.full(shape, np.nan, dtype=np.float32)
+        _fill_standard_normal(np.random.default_rng(1), out)
+        assert np.all(np.isfinite(out))
+
+
+def test_a_seed_gives_the_same_deviates():
+    assert np.array_equal(_draw(1001, seed=3), _draw(1001, seed=3))
+    assert not np.array_equal(_draw(1001, seed=3), _draw(1001, seed=4))
