@@ -158,30 +158,30 @@ def _dask(plan, trials: int) -> None:
     from honed.parallel import open_scheduler
 
     times = {}
+    client_cpu = {}
     results = {}
     for spec in ("local:1", "local:2"):
         with open_scheduler(spec) as executor:
             run_monte_carlo(plan, trials=100_000, rng=0, scheduler=executor)  # warm the workers
-            start = time.perf_counter()
-            results[spec] = run_monte_carlo(plan, trials=trials, rng=5, scheduler=executor)
-            times[spec] = time.perf_counter() - start
+            times[spec] = client_cpu[spec] = np.inf
+            for _ in range(2):  # best of two: the machine is shared
+                cpu = time.process_time()
+                start = time.perf_counter()
+                results[spec] = run_monte_carlo(plan, trials=trials, rng=5, scheduler=executor)
+                wall = time.perf_counter() - start
+                if wall < times[spec]:
+                    times[spec], client_cpu[spec] = wall, time.process_time() - cpu
     same = np.array_equal(results["local:1"].deviations, results["local:2"].deviations)
-    # the client's serial part: joining the chunks and the quantiles of the kept trials (the
-    # moments are summed per chunk on the workers)
-    from honed.probe.uncertainty import _quantiles
-
-    dev = results["local:2"].deviations
-    start = time.perf_counter()
-    np.concatenate([dev[:, :1_000_000], dev[:, 1_000_000:]], axis=1)
-    for row in dev:
-        _quantiles(row, [0.025, 0.975])
-    serial = time.perf_counter() - start
+    # the client's serial part: its process' CPU time during the run (placing the arriving
+    # chunks, the quantiles of the kept trials, Dask's scheduler and communication threads)
+    serial = client_cpu["local:2"]
     speedup = times["local:1"] / times["local:2"]
     print(
         f"Dask, {trials} trials: local:1 {trials / times['local:1']:.3g}/s, local:2 "
         f"{trials / times['local:2']:.3g}/s -> {speedup:.2f}x (target 1.8x on an idle machine); "
-        f"identical results: {same}; client-side join + quantiles {serial:.2f} s of "
-        f"{times['local:2']:.2f} s ({serial / times['local:2']:.0%}, serial); {_load()}"
+        f"identical results: {same}; client process CPU {serial:.2f} s of "
+        f"{times['local:2']:.2f} s wall on local:2 ({client_cpu['local:1']:.2f} s on local:1); "
+        f"{_load()}"
     )
 
 

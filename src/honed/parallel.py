@@ -54,6 +54,7 @@ __all__ = [
     "Executor",
     "ItemFailure",
     "SchedulerSpec",
+    "iter_chunks",
     "iter_items",
     "map_chunks",
     "map_items",
@@ -433,6 +434,52 @@ def map_chunks(
     >>> len(map_chunks(mean_of, 1000, block_size=300, seed=7))
     4
     """
+    results: list[Any] = [None] * math.ceil(
+        _check_count(n_items, name="n_items", minimum=1)
+        / _check_count(block_size, name="block_size", minimum=1)
+    )
+    for index, value in iter_chunks(
+        func,
+        n_items,
+        block_size=block_size,
+        seed=seed,
+        scheduler=scheduler,
+        blocks_per_task=blocks_per_task,
+        progress=progress,
+    ):
+        results[index] = value
+    return results
+
+
+def iter_chunks(
+    func: Callable[[int, np.random.SeedSequence], R],
+    n_items: int,
+    *,
+    block_size: int,
+    seed: int | np.random.SeedSequence | None,
+    scheduler: str | Executor | Any | None = None,
+    blocks_per_task: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> Iterator[tuple[int, R]]:
+    """:func:`map_chunks` as a stream: yield ``(block index, result)`` as tasks finish.
+
+    The same blocks, seeds and results as :func:`map_chunks` (block ``i`` covers items
+    ``i * block_size`` onwards); in block order in process, in completion order on Dask.  A
+    caller that places each block where it belongs as it arrives (a preallocated array) does
+    that work while the workers are still computing, and never holds the blocks and their
+    concatenation at once.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> def draw(n, seed):
+    ...     return np.random.default_rng(seed).normal(size=n)
+    >>> out = np.empty(10)
+    >>> for i, block in iter_chunks(draw, 10, block_size=4, seed=1):
+    ...     out[4 * i : 4 * i + block.size] = block
+    >>> bool(np.array_equal(out, stack_chunks(map_chunks(draw, 10, block_size=4, seed=1))))
+    True
+    """
     n_items = _check_count(n_items, name="n_items", minimum=1)
     block_size = _check_count(block_size, name="block_size", minimum=1)
     root = _as_seed_sequence(seed)
@@ -446,13 +493,10 @@ def map_chunks(
         else:
             per_task = _check_count(blocks_per_task, name="blocks_per_task", minimum=1)
         jobs = [(func, blocks[i : i + per_task]) for i in range(0, n_blocks, per_task)]
-        results: list[Any] = [None] * n_blocks
         for _, done in executor.imap_unordered(_run_blocks, jobs):
-            for index, value in done:
-                results[index] = value
+            yield from done
             if progress is not None:
                 progress(sum(sizes[index] for index, _ in done))
-    return results
 
 
 def stack_chunks(results: Sequence[Any]) -> Any:

@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 from honed._results import Result
 from honed._validation import as_array, as_rng, check_choice, renamed_keyword
 from honed.errors import DegenerateError, InputError
-from honed.parallel import map_chunks
+from honed.parallel import iter_chunks
 from honed.probe.model import Artifact, Measurements, design_matrix, facet_rows
 from honed.probe.typeb import ArtifactCertificate, CmmLengthError, TemperatureDrift, draw_bounded
 
@@ -1710,17 +1710,24 @@ def run_monte_carlo(
     if not 0.0 < float(level) < 1.0:
         raise InputError(f"level must be a coverage probability between 0 and 1; got {level!r}")
     root, seed_int = _root_seed(rng)
-    parts = map_chunks(
+    # Each chunk goes to its place in the kept trials as it arrives (while the workers of a
+    # cluster compute the next ones): no list of chunks beside their concatenation.  The
+    # moments are summed in chunk order at the end, so the sums do not depend on which chunk
+    # finished first.
+    deviations = np.empty((6, n_trials), dtype=np.float32)
+    chunk_moments = np.zeros((math.ceil(n_trials / size), 44))
+    for index, part in iter_chunks(
         functools.partial(_simulate_deviations, plan),
         n_trials,
         block_size=size,
         seed=root,
         scheduler=scheduler,
         progress=progress,
-    )
-    deviations = np.concatenate([p.deviations for p in parts], axis=1)
-    moments = np.sum([p.moments for p in parts], axis=0)
-    del parts
+    ):
+        start = index * size
+        deviations[:, start : start + part.deviations.shape[1]] = part.deviations
+        chunk_moments[index] = part.moments
+    moments = np.sum(chunk_moments, axis=0)
     if not np.all(np.isfinite(moments)):  # a NaN or inf in any trial reaches the sums
         bad = ~np.all(np.isfinite(deviations), axis=0)
         raise DegenerateError(
