@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 import benchmarks
+from benchmarks._summary import load_average, recorded, table
 
 
 def _machine() -> str:
@@ -40,10 +41,17 @@ def main(argv: list[str]) -> int:
     print(f"machine: {_machine()}")
     for name in names:
         module = importlib.import_module(f"benchmarks.{name}")
-        print(f"\n=== {name} ===", flush=True)
+        print(f"\n=== {name} (load average {load_average()}) ===", flush=True)
         start = time.perf_counter()
         module.main()
-        print(f"({name}: {time.perf_counter() - start:.1f} s)", flush=True)
+        print(
+            f"({name}: {time.perf_counter() - start:.1f} s; load average {load_average()})",
+            flush=True,
+        )
+    rows = recorded()
+    if rows:
+        print("\n=== targets of this run (issue 18) ===")
+        print(table(rows))
     return 0
 
 

@@ -193,6 +193,16 @@ def _case(group: str, name: str, region: Region) -> bool:
     print(f"  best peer ({best_peer}) / honed: {ratio(*peers[best_peer])}")
     met = ok == 1.0 and float(np.median(times)) <= TARGET_MEDIAN_S and max(times) <= TARGET_MAX_S
     print(f"  target: {'met' if met else 'NOT met'}")
+    from benchmarks._summary import record
+
+    record(
+        f"desirability optimum, group {group}, {name} region",
+        f"{ok:.0%} success, median {np.median(times) * 1e3:.1f} ms, max {max(times) * 1e3:.1f} ms",
+        vs_naive=f"DE {ratio(de_ok, de_med)}",
+        vs_peer=f"{best_peer} {ratio(*peers[best_peer])}",
+        target=f"100 %, median <= {TARGET_MEDIAN_S * 1e3:.0f} ms, max <= {TARGET_MAX_S * 1e3:.0f} ms",
+        met=met,
+    )
     return met
 
 

@@ -209,8 +209,24 @@ def main() -> None:
         f"{os.cpu_count()} cores); target ≥ {TARGET_RATE:.0f}/s and ahead of lm: "
         f"{'met' if ours >= TARGET_RATE and ours > lm else 'NOT met'} on wall time"
     )
+    from benchmarks._summary import record
+
+    record(
+        "edge radius, one process",
+        f"{ours:.0f} profiles/s",
+        vs_naive=f"{ours / naive_rate:.1f}x scipy least_squares",
+        vs_peer=f"{ours / lm:.2f}x circle-fit lm, {ours / peers['hyperLSQ']:.2f}x hyperLSQ",
+        target=">= 6000/s and ahead of lm",
+        met=ours >= TARGET_RATE and ours > lm,
+    )
     if N_BIG > 0:
         peak, seconds = peak_memory_mib(N_BIG)
+        record(
+            f"edge radius peak memory, {N_BIG} profiles",
+            f"{peak:.0f} MiB",
+            target=f"< {TARGET_PEAK_MIB:.0f} MiB",
+            met=peak < TARGET_PEAK_MIB,
+        )
         print(
             f"memory: {N_BIG} profiles streamed through iter_edge_radii, every result kept: peak "
             f"{peak:.0f} MiB in {seconds:.0f} s ({_rate(N_BIG, seconds):.0f} profiles/s incl. "

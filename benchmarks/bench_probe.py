@@ -30,6 +30,7 @@ import time
 
 import numpy as np
 
+from benchmarks._summary import record
 from honed.probe.design import artifact_normals, evaluate_design, layout_gamma, minimax_approach
 from honed.probe.uncertainty import (
     _fill_standard_normal,
@@ -176,6 +177,12 @@ def _dask(plan, trials: int) -> None:
     # chunks, the quantiles of the kept trials, Dask's scheduler and communication threads)
     serial = client_cpu["local:2"]
     speedup = times["local:1"] / times["local:2"]
+    record(
+        "probe Monte Carlo, Dask local:2 / local:1",
+        f"{speedup:.2f}x ({trials / times['local:2']:.3g} trials/s on local:2)",
+        target=">= 1.8x (idle machine)",
+        met=speedup >= 1.8,
+    )
     print(
         f"Dask, {trials} trials: local:1 {trials / times['local:1']:.3g}/s, local:2 "
         f"{trials / times['local:2']:.3g}/s -> {speedup:.2f}x (target 1.8x on an idle machine); "
@@ -232,6 +239,15 @@ def main() -> None:
         f"honed / floor = {ours_rate / floor:.2f}, honed / exact floor = {ours_rate / exact:.2f} "
         f"(target >= 0.70); {_load()}"
     )
+    record(
+        "probe Monte Carlo / random-number floor",
+        f"{ours_rate:.3g} trials/s = {ours_rate / floor:.2f} of the floor ({floor:.3g}/s), "
+        f"{ours_rate / exact:.2f} of its own draws ({exact:.3g}/s)",
+        vs_naive=f"{ours_rate / naive_rate:.0f}x per-trial lstsq",
+        vs_peer=f"{ours_rate / direct_rate:.1f}x direct vectorized (no MC peer)",
+        target=">= 0.70 of the floor",
+        met=ours_rate / floor >= 0.70,
+    )
     dev_naive = float(np.max(np.abs(naive.std(axis=0, ddof=1) / u_lin - 1)))
     dev_direct = float(np.max(np.abs(direct.stderr / u_lin - 1)))
     dev_ours = float(np.max(np.abs(ours.stderr / u_lin - 1)))
@@ -244,6 +260,12 @@ def main() -> None:
     print(
         f"peak memory of a 10^7-trial Monte Carlo: +{run_peak:.0f} MiB over the process' "
         f"footprint, {total:.0f} MiB peak RSS in all (target < 1024 MiB: {status}); {_load()}"
+    )
+    record(
+        "probe Monte Carlo peak memory, 10^7 trials",
+        f"{total:.0f} MiB peak RSS (+{run_peak:.0f} MiB for the run)",
+        target="< 1024 MiB",
+        met=total < 1024,
     )
     _dask(plan, 2_000_000)
 

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks._summary import record
 from honed.edge.radius import measure_edge_radii
 from honed.edge.synthetic import synthesize_edge_profile
 from honed.errors import HonedWarning
@@ -119,6 +120,10 @@ def _row(name: str, items: int, unit: str, seconds: dict[str | None, float]) -> 
     )
 
 
+def bench_size(name: str) -> str:
+    return f"{TRIALS:,} trials" if name.startswith("probe") else f"{PROFILES:,} CSV files"
+
+
 def main() -> None:
     warnings.simplefilter("ignore", HonedWarning)
     plan = _probe_plan()
@@ -196,6 +201,14 @@ def main() -> None:
           f"{'met' if best_edge >= 1000 else 'NOT met'}")  # fmt: skip
     print(f"target Dask overhead < 20 % at {PROFILES} profiles: {overhead:+.1%} -> "
           f"{'met' if overhead < 0.20 else 'NOT met'}")  # fmt: skip
+    for name, seconds in (("probe Monte Carlo", mc), ("edge files", edge)):
+        speedup = seconds["local:1"] / seconds["local:2"]
+        record(
+            f"{name}, Dask local:2 / local:1 ({bench_size(name)})",
+            f"{speedup:.2f}x",
+            target=">= 1.8x (idle machine)",
+            met=speedup >= 1.8,
+        )
     _edge_peers(files, edge)
 
 

@@ -180,6 +180,17 @@ def main() -> None:
             f"{cpu:.3f} | {cpu / max(floor_cpu, 1e-3):.1f}x | "
             f"{'' if target is None else f'<= {target:g} s'} | {met} |"
         )
+    if HISTORY in times:
+        from benchmarks._summary import record
+
+        wall = statistics.median(w for w, _ in times[HISTORY])
+        record(
+            "honed probe history start-up (10^4 calibrations)",
+            f"{wall:.3f} s wall median (CPU {statistics.median(c for _, c in times[HISTORY]):.3f} s)",
+            vs_naive=f"{wall / floor:.0f}x python -c pass",
+            target="<= 0.5 s",
+            met=wall <= 0.5,
+        )
     print()
     for command in ("honed doe fit (20 runs)", HISTORY):
         if command not in times:
