@@ -1054,12 +1054,13 @@ def _solve_batched(
     return h
 
 
-#: Trials per block of the chunk arithmetic: the deviates of a whole chunk are drawn first (the
-#: same numbers in the same order as before), then the arithmetic runs block by block on arrays
-#: of 4096 trials (0.1 MB each) rather than on 16 384 at once.  Changes no value; measured at
-#: load 11: 7.65·10⁵ trials/s against 7.55·10⁵ unblocked (1024: 6.5·10⁵, Python overhead), so a
-#: small gain on a busy machine, where caches are shared.
-_BLOCK = 4096
+#: Trials per block of the chunk arithmetic: the deviates of a whole chunk are drawn first, then
+#: the arithmetic runs block by block on arrays of 8192 trials (64 kB float64 each) rather than
+#: on 16 384 at once.  Changes no value.  Measured (chunks of 16 384, best of 3, load 4.2):
+#: 2.21·10⁶ trials/s at 8192 against 1.99·10⁶ at 4096, 1.77·10⁶ at 2048 (Python overhead of
+#: the ~250 array operations per block) and 2.19·10⁶ unblocked; 4096 was best while the
+#: ziggurat draws took two thirds of the time.
+_BLOCK = 8192
 
 
 #: 2π in single precision (the Box–Muller angle).
