@@ -528,8 +528,9 @@ def propagate_uncertainty(
 # --------------------------------------------------------------------------------------------
 
 #: Largest number of Monte Carlo trials one run keeps (issue 10, bounded work): the trials are
-#: kept as float32 deviations, 24 bytes each, and held twice while the chunks are joined, so
-#: 2·10⁷ trials need about 0.9 GiB.  GUM S1 (7.2.2) asks for about 10⁶ for a 95 % interval.
+#: kept as float32 deviations, 24 bytes each, in one array that the chunks are copied into as
+#: they arrive, so 2·10⁷ trials need about 0.45 GiB.  GUM S1 (7.2.2) asks for about 10⁶ for a
+#: 95 % interval.
 MAX_TRIALS = 20_000_000
 #: Largest chunk: a chunk's work arrays take about 1 kB per trial (≈ 0.25 GiB at this size).
 MAX_CHUNK_SIZE = 262_144
@@ -1609,10 +1610,10 @@ def _check_trials(trials: object, *, allow_zero: bool = False) -> int:
         need = "0 (no Monte Carlo) or at least 2" if allow_zero else "at least 2"
         raise InputError(f"trials must be {need}; got {trials!r}")
     if count > MAX_TRIALS:
-        gib = count * _BYTES_PER_TRIAL * 2 / 2**30
+        gib = count * _BYTES_PER_TRIAL / 2**30
         raise InputError(
             f"trials={count} is above the bound of {MAX_TRIALS} (the trials are kept, 24 bytes "
-            f"each and twice while joined: {gib:.1f} GiB at this size); use at most {MAX_TRIALS} "
+            f"each: {gib:.1f} GiB at this size); use at most {MAX_TRIALS} "
             "trials (GUM S1 asks for about 10⁶ for a 95 % interval)"
         )
     return count
