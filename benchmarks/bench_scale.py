@@ -241,6 +241,66 @@ def _edge_peers(files: list[Path], edge: dict[str | None, float]) -> None:
     print(f"Edge batch of {len(files):,} CSV profiles, files/s (ratio vs the naive loop):")
     for name, rate in rows:
         print(f"  {name:<72} {rate:>8,.0f}  {rate / naive:>5.1f}x")
+    in_process = len(files) / edge[None]
+    record(
+        f"edge files end to end, in process ({len(files):,} CSV files)",
+        f"{in_process:,.0f} files/s",
+        vs_naive=f"{in_process / naive:.1f}x naive loop",
+        vs_peer=f"{in_process / (len(files) / pool_s):.2f}x ProcessPoolExecutor(2)",
+        target=">= 3000 files/s",
+        met=in_process >= 3000,
+    )
+    _edge_stages(files)
+
+
+def _edge_stages(files: list[Path], count: int = 1000) -> None:
+    """Where the time of one CSV file goes in ``honed edge radius FOLDER`` (µs per file, best of
+    3 passes over ``count`` files in the page cache): the read path against the fit."""
+    from honed.io._guard import regular_file
+    from honed.io.profiles import _plain_numeric_xz, read_profile_file
+    from honed.workflows.edge import file_identity, radius_record
+
+    paths = files[:count]
+
+    def per_file(func: Callable[[Any], Any], items: list[Any]) -> float:
+        best = np.inf
+        for _ in range(3):
+            start = time.perf_counter()
+            for item in items:
+                func(item)
+            best = min(best, time.perf_counter() - start)
+        return best / len(items) * 1e6
+
+    raw = per_file(lambda p: p.read_bytes(), paths)
+    check = per_file(lambda p: regular_file(p, what="edge profile", kind="CSV"), paths)
+    parse = per_file(_plain_numeric_xz, paths)
+    whole = per_file(read_profile_file, paths)
+    identity = per_file(file_identity, paths)
+    profiles = [read_profile_file(p) for p in paths]
+    measure_edge_radii(profiles[:64])  # warm
+    fit_s, fits = _timed(lambda: measure_edge_radii(profiles))
+    fit_s = min(fit_s, _timed(lambda: measure_edge_radii(profiles))[0])
+    fit = fit_s / len(paths) * 1e6
+    records = per_file(lambda f: radius_record("p.csv", f, path="p.csv", sha256="0" * 64), fits)
+    stages = [
+        ("open + read the bytes", raw),
+        ("regular-file check (stat)", check),
+        ("parse x, z (numpy.loadtxt fast path, incl. open)", parse),
+        ("make_profile (checks, units) = read_profile_file - the two above", whole - parse - check),
+        ("file_identity (realpath, stat, SHA-256 of a second read)", identity),
+        ("fit, batched (measure_edge_radii)", fit),
+        ("JSON record (radius_record)", records),
+    ]
+    total = whole + identity + fit + records
+    print()
+    print(f"One CSV file of the batch, µs (best of 3 over {len(paths)} files; {_load()}):")
+    for name, micro in stages:
+        print(f"  {name:<66} {micro:>7.1f}")
+    print(
+        f"  read path (read_profile_file + file_identity + record) {whole + identity + records:.0f}"
+        f" µs against the fit's {fit:.0f} µs; the sum, {total:.0f} µs, bounds one process at "
+        f"{1e6 / total:,.0f} files/s"
+    )
 
 
 if __name__ == "__main__":
