@@ -68,3 +68,41 @@ def test_every_entry_of_an_odd_or_multidimensional_array_is_filled():
 def test_a_seed_gives_the_same_deviates():
     assert np.array_equal(_draw(1001, seed=3), _draw(1001, seed=3))
     assert not np.array_equal(_draw(1001, seed=3), _draw(1001, seed=4))
+
+
+# --- the interval's ends gathered from the tails of the arriving chunks ----------------------
+
+
+def _rows(seed: int, n: int, shift: float = 0.0) -> np.ndarray:
+    return (np.random.default_rng(seed).standard_normal((6, n)) + shift).astype(np.float32)
+
+
+def test_quantiles_from_the_tails_are_those_of_all_trials_in_any_arrival_order():
+    from honed.probe.uncertainty import _quantiles, _TailCollector
+
+    chunks = [_rows(i, 16_384) for i in range(12)] + [_rows(99, 1_000)]
+    rows = np.concatenate(chunks, axis=1)
+    probs = [0.025, 0.975]
+    exact = np.array([_quantiles(rows[i], probs) for i in range(6)])
+    assert np.allclose(exact, [np.quantile(r, probs) for r in rows], rtol=0, atol=1e-12)
+    for order in (range(13), [12, *range(12)], np.random.default_rng(0).permutation(13)):
+        tails = _TailCollector(rows.shape[1], 16_384, probs)
+        for k in order:
+            tails.add(chunks[k])
+        got = tails.quantiles()
+        assert got is not None
+        assert np.array_equal(got, exact)
+
+
+def test_tails_that_cannot_hold_the_ranks_give_way_to_the_full_pass():
+    from honed.probe.uncertainty import _TailCollector
+
+    # the first chunk sets thresholds near ±2; the rest lie far above: the low tail is short
+    chunks = [_rows(0, 16_384)] + [_rows(i, 16_384, shift=8.0) for i in range(1, 8)]
+    tails = _TailCollector(8 * 16_384, 16_384, [0.025, 0.975])
+    for chunk in chunks:
+        tails.add(chunk)
+    assert tails.quantiles() is None
+    small = _TailCollector(50_000, 16_384, [0.025, 0.975])  # too few trials: not used
+    small.add(_rows(0, 16_384))
+    assert small.quantiles() is None

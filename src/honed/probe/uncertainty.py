@@ -1490,6 +1490,92 @@ def _quantiles(values: NDArray[np.float32], probs: list[float]) -> NDArray[np.fl
     return out
 
 
+class _TailCollector:
+    """The two tails of each of the six rows, gathered chunk by chunk as the chunks arrive.
+
+    The first chunk of at least :data:`_PILOT_MIN` trials sets, per row, a threshold safely
+    beyond each quantile of ``probs`` (the margin of :func:`_order_statistics`); every chunk
+    then gives up the values at or beyond it (a few per cent).  On a cluster this runs while
+    the workers compute the next chunks, instead of two passes over every kept trial at the
+    end.  :meth:`quantiles` is exact: it uses a tail only when the tail holds the ranks asked
+    for (all values beyond the threshold, hence all below the order statistic, are in it) and
+    returns None otherwise, and the caller then takes :func:`_quantiles` of the whole rows.
+    """
+
+    def __init__(self, n_trials: int, chunk_size: int, probs: list[float]) -> None:
+        self.n = n_trials
+        self.probs = probs
+        self.low: NDArray[np.float32] | None = None  # thresholds (6, len(probs))
+        self.parts: list[list[list[NDArray[np.float32]]]] = [[[] for _ in probs] for _ in range(6)]
+        # chunks seen before the thresholds: only the last, short one can be
+        self.pending: list[NDArray[np.float32]] = []
+        self.usable = n_trials > 65_536 and chunk_size >= _PILOT_MIN
+
+    def add(self, chunk: NDArray[np.float32]) -> None:
+        if not self.usable:
+            return
+        if self.low is None:
+            if chunk.shape[1] < _PILOT_MIN:
+                self.pending.append(chunk.copy())
+                return
+            self._thresholds(chunk)
+            pending, self.pending = self.pending, []
+            for early in pending:
+                self._take(early)
+        self._take(chunk)
+
+    def _thresholds(self, pilot: NDArray[np.float32]) -> None:
+        ns = pilot.shape[1]
+        ordered = np.sort(pilot, axis=1)
+        tau = np.empty((6, len(self.probs)), dtype=np.float32)
+        for k, prob in enumerate(self.probs):
+            margin = 6.0 * math.sqrt(prob * (1.0 - prob) / ns) + 2.0 / ns
+            if prob < 0.5:
+                tau[:, k] = ordered[:, min(int((prob + margin) * ns), ns - 1)]
+            else:
+                tau[:, k] = ordered[:, max(int((prob - margin) * ns), 0)]
+        self.low = tau
+
+    def _take(self, chunk: NDArray[np.float32]) -> None:
+        assert self.low is not None
+        for k, prob in enumerate(self.probs):
+            if prob < 0.5:
+                mask = chunk <= self.low[:, k : k + 1]
+            else:
+                mask = chunk >= self.low[:, k : k + 1]
+            for i in range(6):
+                self.parts[i][k].append(chunk[i][mask[i]])
+
+    def quantiles(self) -> NDArray[np.float64] | None:
+        """(6, len(probs)) quantiles as :func:`_quantiles` gives them, or None (use it)."""
+        if not self.usable or self.low is None or self.pending:
+            return None
+        n = self.n
+        out = np.empty((6, len(self.probs)))
+        for k, prob in enumerate(self.probs):
+            pos = prob * (n - 1)
+            lo = int(math.floor(pos))
+            ranks = np.array([lo, min(lo + 1, n - 1)], dtype=np.intp)
+            frac = pos - lo
+            for i in range(6):
+                tail = np.concatenate(self.parts[i][k])
+                if prob < 0.5:
+                    if tail.shape[0] <= int(ranks.max()):
+                        return None
+                    v = np.partition(tail, ranks)[ranks].astype(float)
+                else:
+                    offset = n - tail.shape[0]
+                    if offset > int(ranks.min()):
+                        return None
+                    v = np.partition(tail, ranks - offset)[ranks - offset].astype(float)
+                out[i, k] = v[0] * (1.0 - frac) + v[1] * frac
+        return out
+
+
+#: Smallest chunk that sets the tail thresholds of :class:`_TailCollector`.
+_PILOT_MIN = 4096
+
+
 def _summarize_deviations(
     deviations: NDArray[np.float32],
     reference: NDArray[np.float64],
@@ -1499,11 +1585,13 @@ def _summarize_deviations(
     deviates_per_trial: int,
     seed: int | None,
     moments: NDArray[np.float64] | None = None,
+    quantiles: NDArray[np.float64] | None = None,
 ) -> MonteCarloResult:
     """Mean, covariance, quantiles and |a| of the trials (rows (6, M)).
 
     ``moments`` are the summed chunk moments (:func:`_moments`); without them they are taken
-    here, streaming over blocks of the float32 deviations in double precision.
+    here, streaming over blocks of the float32 deviations in double precision.  ``quantiles``
+    (6, 2), if given, are the interval's ends from the tails (:class:`_TailCollector`).
     """
     n_trials = int(deviations.shape[1])
     if moments is None:
@@ -1518,7 +1606,10 @@ def _summarize_deviations(
     cov = (s2 - n_trials * np.outer(mu, mu)) / (n_trials - 1)
     cov = 0.5 * (cov + cov.T)
     probs = [0.5 - level / 2, 0.5 + level / 2]
-    quant = np.array([_quantiles(deviations[i], probs) for i in range(6)])
+    if quantiles is not None:
+        quant = quantiles
+    else:
+        quant = np.array([_quantiles(deviations[i], probs) for i in range(6)])
     scale_mu = ds1 / n_trials
     scale_var = (ds2 - n_trials * scale_mu**2) / (n_trials - 1)
     return MonteCarloResult(
@@ -1718,6 +1809,7 @@ def run_monte_carlo(
     # finished first.
     deviations = np.empty((6, n_trials), dtype=np.float32)
     chunk_moments = np.zeros((math.ceil(n_trials / size), 44))
+    tails = _TailCollector(n_trials, size, [0.5 - float(level) / 2, 0.5 + float(level) / 2])
     for index, part in iter_chunks(
         functools.partial(_simulate_deviations, plan),
         n_trials,
@@ -1729,6 +1821,7 @@ def run_monte_carlo(
         start = index * size
         deviations[:, start : start + part.deviations.shape[1]] = part.deviations
         chunk_moments[index] = part.moments
+        tails.add(part.deviations)
     moments = np.sum(chunk_moments, axis=0)
     if not np.all(np.isfinite(moments)):  # a NaN or inf in any trial reaches the sums
         bad = ~np.all(np.isfinite(deviations), axis=0)
@@ -1745,6 +1838,7 @@ def run_monte_carlo(
         deviates_per_trial=plan.deviates_per_trial,
         seed=seed_int,
         moments=moments,
+        quantiles=tails.quantiles(),
     )
 
 
