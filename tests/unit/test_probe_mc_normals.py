@@ -106,3 +106,29 @@ def test_tails_that_cannot_hold_the_ranks_give_way_to_the_full_pass():
     small = _TailCollector(50_000, 16_384, [0.025, 0.975])  # too few trials: not used
     small.add(_rows(0, 16_384))
     assert small.quantiles() is None
+
+
+def test_the_result_does_not_depend_on_the_order_the_chunks_arrive(monkeypatch):
+    """Chunks arriving last-first (as a cluster may deliver them) give the same result, bit for
+    bit: each is placed by its index, the moments are summed in chunk order, the tails
+    thresholds come from whichever full chunk arrives first and the ends are exact."""
+    import honed.probe.uncertainty as unc
+    from honed.parallel import iter_chunks
+    from honed.probe.model import make_artifact, make_measurements
+
+    art = make_artifact([1, 2, 3], np.eye(3), [1.0, 1.0, 1.0])
+    gamma = np.tile(np.linspace(0.0, 3.0, 8), 3)
+    meas = make_measurements(np.repeat([1, 2, 3], 8), np.zeros((24, 3)), gamma)
+    plan = unc.plan_monte_carlo(meas, art, sigma_gamma=0.001, sigma_quill=0.0005)
+    kw = {"trials": 70_001, "rng": 4, "chunk_size": 8_192}
+    forward = unc.run_monte_carlo(plan, **kw)
+
+    def reversed_chunks(*args, **kwargs):
+        return reversed(list(iter_chunks(*args, **kwargs)))
+
+    monkeypatch.setattr(unc, "iter_chunks", reversed_chunks)
+    backward = unc.run_monte_carlo(plan, **kw)
+    assert np.array_equal(forward.deviations, backward.deviations)
+    for name in ("mean", "covariance", "interval_low", "interval_high"):
+        assert np.array_equal(getattr(forward, name), getattr(backward, name)), name
+    assert forward.scale_stderr == backward.scale_stderr
