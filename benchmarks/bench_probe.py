@@ -7,8 +7,11 @@
   random numbers the estimator depends on), the exact three-facet solve and the trials kept as
   float32 deviations;
 - floors, measured in the same run: (i) the issue's random-number floor, ``deviates_per_trial``
-  float32 standard normals per trial drawn in one call; (ii) the exact floor, the very deviates
-  a trial draws (normals and the χ² gamma deviates), chunk by chunk into reused arrays.
+  float32 standard normals per trial drawn in one call of numpy's ``standard_normal`` (its
+  ziggurat); (ii) the exact floor, the very deviates a trial draws -- the normals by honed's
+  vectorized Box–Muller (JCGM 101 C.4, about 2.4 times faster than the ziggurat), and the χ²
+  gamma deviates -- chunk by chunk into reused arrays.  Since honed draws its normals faster
+  than numpy does, it can beat floor (i); floor (ii) is the bound for the arithmetic.
 
 The three are checked to agree (standard deviations within Monte Carlo error) before the
 rates are printed.  Then: peak memory of a 10⁷-trial run (a fresh process, ru_maxrss minus the
@@ -27,8 +30,11 @@ import time
 
 import numpy as np
 
+from benchmarks._summary import record
 from honed.probe.design import artifact_normals, evaluate_design, layout_gamma, minimax_approach
 from honed.probe.uncertainty import (
+    _fill_standard_normal,
+    _Workspace,
     artifact_covariance_from_sigmas,
     plan_monte_carlo,
     propagate_uncertainty,
@@ -82,22 +88,22 @@ def _load() -> str:
 
 
 def _exact_floor(plan, trials: int, chunk: int = 16_384) -> None:
-    """Draw exactly the deviates of the reduced Monte Carlo, chunk by chunk, into reused arrays."""
+    """Draw exactly the deviates of the reduced Monte Carlo, chunk by chunk, into reused arrays:
+    all the chunk's standard normals by honed's Box–Muller draw, then the χ² gamma deviates."""
     m, r = plan.basis_mask.shape
     q = plan.artifact_sqrt.shape[2]
     shape_g = (plan.chi2_dof / 2.0).astype(np.float32)[:, None]
+    ws = _Workspace()
     bufs = {}
     for start in range(0, trials, chunk):
         size = min(chunk, trials - start)
         rng = np.random.default_rng(start)
-        for name, shape in (("eta", (m, size, q)), ("alpha", (m, size, r))):
-            buf = bufs.setdefault((name, size), np.empty(shape, np.float32))
-            rng.standard_normal(dtype=np.float32, out=buf)
+        normals = bufs.setdefault(
+            ("normals", size), np.empty(m * size * (q + 2 * r + 1), np.float32)
+        )
+        _fill_standard_normal(rng, normals, ws)
         chi2 = bufs.setdefault(("chi2", size), np.empty((m, size), np.float32))
         rng.standard_gamma(shape_g, dtype=np.float32, out=chi2)
-        for name, shape in (("bq", (m, size, r)), ("z", (m, size))):
-            buf = bufs.setdefault((name, size), np.empty(shape, np.float32))
-            rng.standard_normal(dtype=np.float32, out=buf)
 
 
 def _normal_floor(trials: int, deviates: int) -> None:
@@ -153,30 +159,36 @@ def _dask(plan, trials: int) -> None:
     from honed.parallel import open_scheduler
 
     times = {}
+    client_cpu = {}
     results = {}
     for spec in ("local:1", "local:2"):
         with open_scheduler(spec) as executor:
             run_monte_carlo(plan, trials=100_000, rng=0, scheduler=executor)  # warm the workers
-            start = time.perf_counter()
-            results[spec] = run_monte_carlo(plan, trials=trials, rng=5, scheduler=executor)
-            times[spec] = time.perf_counter() - start
+            times[spec] = client_cpu[spec] = np.inf
+            for _ in range(2):  # best of two: the machine is shared
+                cpu = time.process_time()
+                start = time.perf_counter()
+                results[spec] = run_monte_carlo(plan, trials=trials, rng=5, scheduler=executor)
+                wall = time.perf_counter() - start
+                if wall < times[spec]:
+                    times[spec], client_cpu[spec] = wall, time.process_time() - cpu
     same = np.array_equal(results["local:1"].deviations, results["local:2"].deviations)
-    # the client's serial part: joining the chunks and the quantiles of the kept trials (the
-    # moments are summed per chunk on the workers)
-    from honed.probe.uncertainty import _quantiles
-
-    dev = results["local:2"].deviations
-    start = time.perf_counter()
-    np.concatenate([dev[:, :1_000_000], dev[:, 1_000_000:]], axis=1)
-    for row in dev:
-        _quantiles(row, [0.025, 0.975])
-    serial = time.perf_counter() - start
+    # the client's serial part: its process' CPU time during the run (placing the arriving
+    # chunks, the quantiles of the kept trials, Dask's scheduler and communication threads)
+    serial = client_cpu["local:2"]
     speedup = times["local:1"] / times["local:2"]
+    record(
+        "probe Monte Carlo, Dask local:2 / local:1",
+        f"{speedup:.2f}x ({trials / times['local:2']:.3g} trials/s on local:2)",
+        target=">= 1.8x (idle machine)",
+        met=speedup >= 1.8,
+    )
     print(
         f"Dask, {trials} trials: local:1 {trials / times['local:1']:.3g}/s, local:2 "
         f"{trials / times['local:2']:.3g}/s -> {speedup:.2f}x (target 1.8x on an idle machine); "
-        f"identical results: {same}; client-side join + quantiles {serial:.2f} s of "
-        f"{times['local:2']:.2f} s ({serial / times['local:2']:.0%}, serial); {_load()}"
+        f"identical results: {same}; client process CPU {serial:.2f} s of "
+        f"{times['local:2']:.2f} s wall on local:2 ({client_cpu['local:1']:.2f} s on local:1); "
+        f"{_load()}"
     )
 
 
@@ -220,11 +232,21 @@ def main() -> None:
     exact = n_ours / t_exact
     print(f"random-number floor, {dev} float32 normals per trial in one call: {floor:.3g} trials/s")
     print(
-        f"exact floor, the deviates a trial draws (incl. 3 gamma) in chunks: {exact:.3g} trials/s"
+        f"exact floor, the deviates a trial draws (Box-Muller normals + 3 gamma, in chunks): "
+        f"{exact:.3g} trials/s"
     )
     print(
         f"honed / floor = {ours_rate / floor:.2f}, honed / exact floor = {ours_rate / exact:.2f} "
         f"(target >= 0.70); {_load()}"
+    )
+    record(
+        "probe Monte Carlo / random-number floor",
+        f"{ours_rate:.3g} trials/s = {ours_rate / floor:.2f} of the floor ({floor:.3g}/s), "
+        f"{ours_rate / exact:.2f} of its own draws ({exact:.3g}/s)",
+        vs_naive=f"{ours_rate / naive_rate:.0f}x per-trial lstsq",
+        vs_peer=f"{ours_rate / direct_rate:.1f}x direct vectorized (no MC peer)",
+        target=">= 0.70 of the floor",
+        met=ours_rate / floor >= 0.70,
     )
     dev_naive = float(np.max(np.abs(naive.std(axis=0, ddof=1) / u_lin - 1)))
     dev_direct = float(np.max(np.abs(direct.stderr / u_lin - 1)))
@@ -238,6 +260,12 @@ def main() -> None:
     print(
         f"peak memory of a 10^7-trial Monte Carlo: +{run_peak:.0f} MiB over the process' "
         f"footprint, {total:.0f} MiB peak RSS in all (target < 1024 MiB: {status}); {_load()}"
+    )
+    record(
+        "probe Monte Carlo peak memory, 10^7 trials",
+        f"{total:.0f} MiB peak RSS (+{run_peak:.0f} MiB for the run)",
+        target="< 1024 MiB",
+        met=total < 1024,
     )
     _dask(plan, 2_000_000)
 

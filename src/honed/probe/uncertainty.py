@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 from honed._results import Result
 from honed._validation import as_array, as_rng, check_choice, renamed_keyword
 from honed.errors import DegenerateError, InputError
-from honed.parallel import map_chunks
+from honed.parallel import iter_chunks
 from honed.probe.model import Artifact, Measurements, design_matrix, facet_rows
 from honed.probe.typeb import ArtifactCertificate, CmmLengthError, TemperatureDrift, draw_bounded
 
@@ -528,8 +528,9 @@ def propagate_uncertainty(
 # --------------------------------------------------------------------------------------------
 
 #: Largest number of Monte Carlo trials one run keeps (issue 10, bounded work): the trials are
-#: kept as float32 deviations, 24 bytes each, and held twice while the chunks are joined, so
-#: 2·10⁷ trials need about 0.9 GiB.  GUM S1 (7.2.2) asks for about 10⁶ for a 95 % interval.
+#: kept as float32 deviations, 24 bytes each, in one array that the chunks are copied into as
+#: they arrive, so 2·10⁷ trials need about 0.45 GiB.  GUM S1 (7.2.2) asks for about 10⁶ for a
+#: 95 % interval.
 MAX_TRIALS = 20_000_000
 #: Largest chunk: a chunk's work arrays take about 1 kB per trial (≈ 0.25 GiB at this size).
 MAX_CHUNK_SIZE = 262_144
@@ -1054,12 +1055,62 @@ def _solve_batched(
     return h
 
 
-#: Trials per block of the chunk arithmetic: the deviates of a whole chunk are drawn first (the
-#: same numbers in the same order as before), then the arithmetic runs block by block on arrays
-#: of 4096 trials (0.1 MB each) rather than on 16 384 at once.  Changes no value; measured at
-#: load 11: 7.65·10⁵ trials/s against 7.55·10⁵ unblocked (1024: 6.5·10⁵, Python overhead), so a
-#: small gain on a busy machine, where caches are shared.
-_BLOCK = 4096
+#: Trials per block of the chunk arithmetic: the deviates of a whole chunk are drawn first, then
+#: the arithmetic runs block by block on arrays of 8192 trials (64 kB float64 each) rather than
+#: on 16 384 at once.  Changes no value.  Measured (chunks of 16 384, best of 3, load 4.2):
+#: 2.21·10⁶ trials/s at 8192 against 1.99·10⁶ at 4096, 1.77·10⁶ at 2048 (Python overhead of
+#: the ~250 array operations per block) and 2.19·10⁶ unblocked; 4096 was best while the
+#: ziggurat draws took two thirds of the time.
+_BLOCK = 8192
+
+
+#: 2π in single precision (the Box–Muller angle).
+_TWO_PI32 = np.float32(2.0 * math.pi)
+
+
+def _fill_standard_normal(
+    rng: np.random.Generator, out: NDArray[np.float32], ws: _Workspace | None = None
+) -> NDArray[np.float32]:
+    """Fill the float32 array ``out`` with independent standard normal deviates (Box–Muller).
+
+    JCGM 101:2008, Annex C.4: with U₁, U₂ independent and uniform on (0, 1],
+    R = √(−2 ln U₁) and Θ = 2π U₂ give two independent standard normals R cos Θ and R sin Θ.
+    The radius is taken in double precision (U₁ = 1 − ``rng.random()``, 53-bit, so the tails
+    reach 8.5 standard deviations and the small radii are not quantized); the angle in single
+    precision (a 2⁻²⁴ grid of the circle).  The first half of ``out`` gets the cosines, the
+    second half the sines.  Vectorized, this draws a normal in about 40 % of the time of
+    numpy's ziggurat ``standard_normal(dtype=np.float32)`` (3.8 against 9.2 ns on the
+    reference machine); the values are a different stream of the same distribution.
+
+    Examples
+    --------
+    >>> x = _fill_standard_normal(np.random.default_rng(1), np.empty(200_000, np.float32))
+    >>> bool(abs(x.mean()) < 0.01 and abs(x.std() - 1.0) < 0.01)
+    True
+    """
+    ws = ws or _Workspace()
+    flat = out.reshape(-1)
+    total = flat.shape[0]
+    half = (total + 1) // 2
+    if half == 0:
+        return out
+    radius = ws.get("bm_radius", (half,))
+    rng.random(out=radius)
+    np.subtract(1.0, radius, out=radius)  # (0, 1]: no log(0)
+    np.log(radius, out=radius)
+    radius *= -2.0
+    np.sqrt(radius, out=radius)
+    radius32 = ws.get("bm_radius32", (half,), np.float32)
+    radius32[...] = radius
+    angle = ws.get("bm_angle", (half,), np.float32)
+    rng.random(dtype=np.float32, out=angle)
+    angle *= _TWO_PI32
+    rest = total - half
+    np.cos(angle, out=flat[:half])
+    flat[:half] *= radius32
+    np.sin(angle[:rest], out=flat[half:])
+    flat[half:] *= radius32[:rest]
+    return out
 
 
 def _reduced_draws(
@@ -1067,8 +1118,10 @@ def _reduced_draws(
 ) -> dict[str, Any]:
     """Every deviate of one chunk, in the fixed draw order.
 
-    Plane deviates, γ noise in span(Q), |ε⊥|², quill noise in span(Q), ε⊥·u⊥, then the Type B
-    deviates (only when present): a seed gives the same trials however the arithmetic runs.
+    All standard normals of the chunk in one Box–Muller call (:func:`_fill_standard_normal`),
+    split in order into the plane deviates, the γ noise in span(Q), the quill noise in span(Q)
+    and the ε⊥·u⊥ normals; then the |ε⊥|² (χ²) deviates and the Type B deviates (only when
+    present): a seed gives the same trials however the arithmetic runs.
     """
     m, r = plan.basis_mask.shape
     q = plan.artifact_sqrt.shape[2]
@@ -1078,12 +1131,24 @@ def _reduced_draws(
     full = bool(np.all(plan.basis_mask == 1.0))  # every facet spans r: no padding to zero
     mask = plan.basis_mask[:, None, :].astype(np.float32)
     out: dict[str, Any] = {"eta": None, "alpha": None, "chi2": None, "bq": None, "z": None}
-    if q > 0:
-        out["eta"] = ws.get("eta", (m, size, q), np.float32)
-        rng.standard_normal(dtype=np.float32, out=out["eta"])
+    n_z = int(has_dof.sum()) if (sg > 0 and sq > 0) else 0
+    shapes = {
+        "eta": (m, size, q) if q > 0 else None,
+        "alpha": (m, size, r) if sg > 0 else None,
+        "bq": (m, size, r) if sq > 0 else None,
+        "z": (n_z, size) if n_z > 0 else None,
+    }
+    total = sum(math.prod(shape) for shape in shapes.values() if shape is not None)
+    normals = ws.get("normals", (total,), np.float32)
+    _fill_standard_normal(rng, normals, ws)
+    start = 0
+    for name, shape in shapes.items():
+        if shape is not None:
+            count = math.prod(shape)
+            out[name] = normals[start : start + count].reshape(shape)
+            start += count
     if sg > 0:
-        alpha = out["alpha"] = ws.get("alpha", (m, size, r), np.float32)
-        rng.standard_normal(dtype=np.float32, out=alpha)
+        alpha = out["alpha"]
         if not full:
             alpha *= mask
         chi2 = out["chi2"] = ws.get("chi2", (m, size), np.float32)
@@ -1099,14 +1164,8 @@ def _reduced_draws(
                 chi2[has_dof] = 2.0 * rng.standard_gamma(
                     dof[:, None], size=(dof.size, size), dtype=np.float32
                 )
-    if sq > 0:
-        bq = out["bq"] = ws.get("bq", (m, size, r), np.float32)
-        rng.standard_normal(dtype=np.float32, out=bq)
-        if not full:
-            bq *= mask
-        if out["alpha"] is not None and np.any(has_dof):
-            out["z"] = ws.get("z", (int(has_dof.sum()), size), np.float32)
-            rng.standard_normal(dtype=np.float32, out=out["z"])
+    if sq > 0 and not full:
+        out["bq"] *= mask
     out["scale"], out["expansion"] = _draw_type_b(plan, size, rng)
     return out
 
@@ -1431,6 +1490,92 @@ def _quantiles(values: NDArray[np.float32], probs: list[float]) -> NDArray[np.fl
     return out
 
 
+class _TailCollector:
+    """The two tails of each of the six rows, gathered chunk by chunk as the chunks arrive.
+
+    The first chunk of at least :data:`_PILOT_MIN` trials sets, per row, a threshold safely
+    beyond each quantile of ``probs`` (the margin of :func:`_order_statistics`); every chunk
+    then gives up the values at or beyond it (a few per cent).  On a cluster this runs while
+    the workers compute the next chunks, instead of two passes over every kept trial at the
+    end.  :meth:`quantiles` is exact: it uses a tail only when the tail holds the ranks asked
+    for (all values beyond the threshold, hence all below the order statistic, are in it) and
+    returns None otherwise, and the caller then takes :func:`_quantiles` of the whole rows.
+    """
+
+    def __init__(self, n_trials: int, chunk_size: int, probs: list[float]) -> None:
+        self.n = n_trials
+        self.probs = probs
+        self.low: NDArray[np.float32] | None = None  # thresholds (6, len(probs))
+        self.parts: list[list[list[NDArray[np.float32]]]] = [[[] for _ in probs] for _ in range(6)]
+        # chunks seen before the thresholds: only the last, short one can be
+        self.pending: list[NDArray[np.float32]] = []
+        self.usable = n_trials > 65_536 and chunk_size >= _PILOT_MIN
+
+    def add(self, chunk: NDArray[np.float32]) -> None:
+        if not self.usable:
+            return
+        if self.low is None:
+            if chunk.shape[1] < _PILOT_MIN:
+                self.pending.append(chunk.copy())
+                return
+            self._thresholds(chunk)
+            pending, self.pending = self.pending, []
+            for early in pending:
+                self._take(early)
+        self._take(chunk)
+
+    def _thresholds(self, pilot: NDArray[np.float32]) -> None:
+        ns = pilot.shape[1]
+        ordered = np.sort(pilot, axis=1)
+        tau = np.empty((6, len(self.probs)), dtype=np.float32)
+        for k, prob in enumerate(self.probs):
+            margin = 6.0 * math.sqrt(prob * (1.0 - prob) / ns) + 2.0 / ns
+            if prob < 0.5:
+                tau[:, k] = ordered[:, min(int((prob + margin) * ns), ns - 1)]
+            else:
+                tau[:, k] = ordered[:, max(int((prob - margin) * ns), 0)]
+        self.low = tau
+
+    def _take(self, chunk: NDArray[np.float32]) -> None:
+        assert self.low is not None
+        for k, prob in enumerate(self.probs):
+            if prob < 0.5:
+                mask = chunk <= self.low[:, k : k + 1]
+            else:
+                mask = chunk >= self.low[:, k : k + 1]
+            for i in range(6):
+                self.parts[i][k].append(chunk[i][mask[i]])
+
+    def quantiles(self) -> NDArray[np.float64] | None:
+        """(6, len(probs)) quantiles as :func:`_quantiles` gives them, or None (use it)."""
+        if not self.usable or self.low is None or self.pending:
+            return None
+        n = self.n
+        out = np.empty((6, len(self.probs)))
+        for k, prob in enumerate(self.probs):
+            pos = prob * (n - 1)
+            lo = int(math.floor(pos))
+            ranks = np.array([lo, min(lo + 1, n - 1)], dtype=np.intp)
+            frac = pos - lo
+            for i in range(6):
+                tail = np.concatenate(self.parts[i][k])
+                if prob < 0.5:
+                    if tail.shape[0] <= int(ranks.max()):
+                        return None
+                    v = np.partition(tail, ranks)[ranks].astype(float)
+                else:
+                    offset = n - tail.shape[0]
+                    if offset > int(ranks.min()):
+                        return None
+                    v = np.partition(tail, ranks - offset)[ranks - offset].astype(float)
+                out[i, k] = v[0] * (1.0 - frac) + v[1] * frac
+        return out
+
+
+#: Smallest chunk that sets the tail thresholds of :class:`_TailCollector`.
+_PILOT_MIN = 4096
+
+
 def _summarize_deviations(
     deviations: NDArray[np.float32],
     reference: NDArray[np.float64],
@@ -1440,11 +1585,13 @@ def _summarize_deviations(
     deviates_per_trial: int,
     seed: int | None,
     moments: NDArray[np.float64] | None = None,
+    quantiles: NDArray[np.float64] | None = None,
 ) -> MonteCarloResult:
     """Mean, covariance, quantiles and |a| of the trials (rows (6, M)).
 
     ``moments`` are the summed chunk moments (:func:`_moments`); without them they are taken
-    here, streaming over blocks of the float32 deviations in double precision.
+    here, streaming over blocks of the float32 deviations in double precision.  ``quantiles``
+    (6, 2), if given, are the interval's ends from the tails (:class:`_TailCollector`).
     """
     n_trials = int(deviations.shape[1])
     if moments is None:
@@ -1459,7 +1606,10 @@ def _summarize_deviations(
     cov = (s2 - n_trials * np.outer(mu, mu)) / (n_trials - 1)
     cov = 0.5 * (cov + cov.T)
     probs = [0.5 - level / 2, 0.5 + level / 2]
-    quant = np.array([_quantiles(deviations[i], probs) for i in range(6)])
+    if quantiles is not None:
+        quant = quantiles
+    else:
+        quant = np.array([_quantiles(deviations[i], probs) for i in range(6)])
     scale_mu = ds1 / n_trials
     scale_var = (ds2 - n_trials * scale_mu**2) / (n_trials - 1)
     return MonteCarloResult(
@@ -1551,10 +1701,10 @@ def _check_trials(trials: object, *, allow_zero: bool = False) -> int:
         need = "0 (no Monte Carlo) or at least 2" if allow_zero else "at least 2"
         raise InputError(f"trials must be {need}; got {trials!r}")
     if count > MAX_TRIALS:
-        gib = count * _BYTES_PER_TRIAL * 2 / 2**30
+        gib = count * _BYTES_PER_TRIAL / 2**30
         raise InputError(
             f"trials={count} is above the bound of {MAX_TRIALS} (the trials are kept, 24 bytes "
-            f"each and twice while joined: {gib:.1f} GiB at this size); use at most {MAX_TRIALS} "
+            f"each: {gib:.1f} GiB at this size); use at most {MAX_TRIALS} "
             "trials (GUM S1 asks for about 10⁶ for a 95 % interval)"
         )
     return count
@@ -1653,17 +1803,26 @@ def run_monte_carlo(
     if not 0.0 < float(level) < 1.0:
         raise InputError(f"level must be a coverage probability between 0 and 1; got {level!r}")
     root, seed_int = _root_seed(rng)
-    parts = map_chunks(
+    # Each chunk goes to its place in the kept trials as it arrives (while the workers of a
+    # cluster compute the next ones): no list of chunks beside their concatenation.  The
+    # moments are summed in chunk order at the end, so the sums do not depend on which chunk
+    # finished first.
+    deviations = np.empty((6, n_trials), dtype=np.float32)
+    chunk_moments = np.zeros((math.ceil(n_trials / size), 44))
+    tails = _TailCollector(n_trials, size, [0.5 - float(level) / 2, 0.5 + float(level) / 2])
+    for index, part in iter_chunks(
         functools.partial(_simulate_deviations, plan),
         n_trials,
         block_size=size,
         seed=root,
         scheduler=scheduler,
         progress=progress,
-    )
-    deviations = np.concatenate([p.deviations for p in parts], axis=1)
-    moments = np.sum([p.moments for p in parts], axis=0)
-    del parts
+    ):
+        start = index * size
+        deviations[:, start : start + part.deviations.shape[1]] = part.deviations
+        chunk_moments[index] = part.moments
+        tails.add(part.deviations)
+    moments = np.sum(chunk_moments, axis=0)
     if not np.all(np.isfinite(moments)):  # a NaN or inf in any trial reaches the sums
         bad = ~np.all(np.isfinite(deviations), axis=0)
         raise DegenerateError(
@@ -1679,6 +1838,7 @@ def run_monte_carlo(
         deviates_per_trial=plan.deviates_per_trial,
         seed=seed_int,
         moments=moments,
+        quantiles=tails.quantiles(),
     )
 
 
