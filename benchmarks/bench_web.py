@@ -122,7 +122,7 @@ def bench_profiler(live: Live) -> dict[str, float]:
 
 
 def bench_api(live: Live) -> dict[str, float]:
-    import httpx
+    import httpx2 as httpx  # the maintained fork fastapi.testclient uses (dev extra)
 
     from honed.workflows import doe
 
@@ -164,7 +164,7 @@ def bench_api(live: Live) -> dict[str, float]:
 
 
 def bench_edge(live: Live) -> dict[str, float]:
-    import httpx
+    import httpx2 as httpx  # the maintained fork fastapi.testclient uses (dev extra)
 
     from honed.workflows import edge
     from honed.workflows.workbench import example_files
