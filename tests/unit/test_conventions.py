@@ -36,6 +36,7 @@ DEPRECATED = {
 EXEMPT = {
     # the block grid needs a root seed (an int or SeedSequence); documented there
     ("honed.parallel", "map_chunks"): {"seed"},
+    ("honed.parallel", "iter_chunks"): {"seed"},
     # the integer seed is part of the result (Experiment.seed, "seeds 0..49" in the tables),
     # which a Generator could not be: a simulated experiment is named by its seed
     ("honed.probe.simulate", "simulate_experiment"): {"seed"},
