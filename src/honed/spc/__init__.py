@@ -7,6 +7,8 @@
 - :func:`estimate_capability` -- Cp, Cpk, Pp, Ppk with confidence intervals.
 - :func:`analyze_spc` -- chart + rules + capability + histogram in one result whose
   ``to_dict()`` is the ``spc`` JSON of DESIGN.md.
+- :func:`check_new_values` -- one new observation of several quantities against the prediction
+  intervals of the observations before it (Student t, Bonferroni).
 
 See docs/spc.md for the formulas and their sources.
 """
@@ -31,10 +33,13 @@ from honed.spc.charts import (
     subgroup_sizes,
 )
 from honed.spc.constants import ChartConstants, c4, compute_chart_constants, d2, d3
+from honed.spc.prediction import NewValue, NewValueCheck, check_new_values
 from honed.spc.rules import RULE_SETS, Violation, detect_rule_violations, flag_beyond_limits
 
 __all__ = [
     "CHARTS",
+    "NewValue",
+    "NewValueCheck",
     "RULE_SETS",
     "Capability",
     "ChartConstants",
@@ -47,6 +52,7 @@ __all__ = [
     "chart_individuals",
     "chart_xbar_r",
     "chart_xbar_s",
+    "check_new_values",
     "compute_chart_constants",
     "confidence_interval_cp",
     "confidence_interval_cpk",

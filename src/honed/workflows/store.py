@@ -413,10 +413,22 @@ def record_outcome(
     return _stored(report, db, found=found)
 
 
+#: Family-wise false-alarm rate of the check of a new calibration against its history.
+NEW_CALIBRATION_ALPHA = 0.01
+
+
 def _judge_latest(db: Store, probe: str) -> list[str]:
-    """Warn when the newest calibration of ``probe`` breaks a rule against its history."""
+    """Warn when the newest calibration of ``probe`` lies outside the prediction interval of
+    the calibrations before it (:func:`honed.spc.prediction.check_new_values`: Student t,
+    Bonferroni over the quantities, family-wise false-alarm rate ``NEW_CALIBRATION_ALPHA``).
+
+    Not the control chart's run rules: their limits from a few calibrations flag a good new
+    calibration far too often (22 % per quantity with 2 before it); ``honed probe history``
+    charts them for a person to read.
+    """
     import sqlalchemy as sa
 
+    from honed.spc.prediction import check_new_values
     from honed.store.schema import CALIBRATIONS
 
     with db.connect() as conn:
@@ -430,13 +442,21 @@ def _judge_latest(db: Store, probe: str) -> list[str]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HonedWarning)  # the history's own notes
         found = probe_history(probe, db)
+    latest = found.latest["ref"]
+    baseline, new, units = {}, {}, {}
+    for name, q in found.quantities.items():
+        if q.refs and q.refs[-1] == latest:
+            baseline[name], new[name], units[name] = q.values[:-1], float(q.values[-1]), q.unit
+    check = check_new_values(baseline, new, alpha=NEW_CALIBRATION_ALPHA)
     out = []
-    for item in found.latest["broken"]:
+    for v in check.outside:
+        unit = "" if units[v.quantity] == "1" else f" {units[v.quantity]}"
         message = (
-            f"the new calibration {found.latest['ref']} of probe {probe!r} breaks {item['rule']} "
-            f"on {item['quantity']} against its {found.n_baseline} calibrations before "
-            f"({item['description']}); check the probe and the artifact before using it "
-            f"(honed probe history --probe {probe})"
+            f"the new calibration {latest} of probe {probe!r} is outside the prediction interval "
+            f"of its {v.n_baseline} calibrations before on {v.quantity} ({v.value:.6g}{unit} "
+            f"against {v.mean:.6g} ± {v.half_width:.3g}{unit}; Student t, family-wise "
+            f"false-alarm rate {check.alpha:g} over {check.comparisons} quantities); check the "
+            f"probe and the artifact before using it (honed probe history --probe {probe})"
         )
         warnings.warn(message, HonedWarning, stacklevel=3)
         out.append(message)
