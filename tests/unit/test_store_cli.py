@@ -391,6 +391,11 @@ def test_probe_history_text_json_and_report(run, db: str, tmp_path: Path) -> Non
     assert code == 0
     assert out.startswith("Probe PLT-7: 13 calibrations (2026-01-01T00:00:00Z to 2026-01-13")
     assert "latest calibration:13 breaks western-electric-1 on scale" in out
+    # and by the prediction interval of the 12 before it: 1.005 against 1 ± t(11) s sqrt(13/12)
+    assert (
+        "latest calibration:13 is outside the prediction interval of the 12 before it on scale"
+        in out
+    )
     warned = [line for line in _lines(err) if "breaks" in line]
     assert any(line.startswith("warning: the latest calibration calibration:13 of probe "
                                "'PLT-7' breaks western-electric-1 on scale") for line in warned)  # fmt: skip

@@ -27,6 +27,7 @@ from honed.spc import (
     SPCAnalysis,
     analyze_spc,
     chart_individuals,
+    check_new_values,
     parse_tolerance,
 )
 from honed.store.core import _EDGE_NUMBERS, Store, _sqlite_time, open_store
@@ -53,6 +54,9 @@ HISTORY_QUANTITIES: dict[str, str] = {
     "scale": "1",
     "residual_rms": "mm",
 }
+#: Family-wise false-alarm rate of the check of the latest calibration against the prediction
+#: intervals of the ones before it (:func:`honed.spc.prediction.check_new_values`).
+NEW_CALIBRATION_ALPHA = 0.01
 #: Columns :func:`edge_spc` can form subgroups by.
 EDGE_GROUPS = ("lot", "insert", "edge", "site", "scan")
 _SECONDS_PER_DAY = 86_400.0
@@ -108,7 +112,10 @@ class ProbeHistory(Result):
     """Drift of a probe's calibrations (t, a, |a|, residual rms) with control limits.
 
     ``latest`` judges the newest calibration against the ones before it: the rules it breaks on
-    each quantity (its point completes a rule pattern); each broken rule is also a warning.
+    each quantity (its point completes a rule pattern; each broken rule is also a warning), and
+    ``outside_prediction``, the quantities outside the prediction interval of the baseline
+    (Student t, Bonferroni over the quantities, family-wise false-alarm rate
+    ``prediction_alpha``): the test to act on while the limits rest on few calibrations.
     """
 
     probe: str
@@ -164,6 +171,22 @@ class ProbeHistory(Result):
                 )
         else:
             lines.append(f"  latest {self.latest['ref']} is in control against the history")
+        outside = self.latest.get("outside_prediction", [])
+        alpha = self.latest.get("prediction_alpha", NEW_CALIBRATION_ALPHA)
+        if outside:
+            for item in outside:
+                unit = self._units.get(item["quantity"], "")
+                unit = "" if unit in ("", "1") else f" {unit}"
+                lines.append(
+                    f"  latest {self.latest['ref']} is outside the prediction interval of the "
+                    f"{item['n_baseline']} before it on {item['quantity']}: {item['value']:.6g}"
+                    f"{unit} against {item['mean']:.6g} ± {item['half_width']:.3g}{unit}"
+                )
+        else:
+            lines.append(
+                f"  latest {self.latest['ref']} is within the prediction intervals of the "
+                f"calibrations before it (Student t, family-wise false-alarm rate {alpha:g})"
+            )
         return "\n".join(lines)
 
 
@@ -285,6 +308,8 @@ def probe_history(
     latest_ref = refs[-1]
     quantities: dict[str, QuantityHistory] = {}
     broken: list[dict[str, Any]] = []
+    predict_base: dict[str, NDArray[np.float64]] = {}
+    predict_new: dict[str, float] = {}
     columns = list(zip(*rows, strict=True))  # one tuple per selected column
     first = 3  # id, measured_at, recorded_at come before the quantities
     for index, (name, unit) in enumerate(HISTORY_QUANTITIES.items()):
@@ -293,6 +318,8 @@ def probe_history(
         values, days = raw[keep], times[keep]
         qrefs = tuple(ref for ref, k in zip(refs, keep, strict=True) if k)
         base = values[: int(keep[:n_base].sum())]
+        if keep[-1] and n_base < n:  # the latest is judged, not part of its own baseline
+            predict_base[name], predict_new[name] = base, float(values[-1])
         note, chart = "", None
         if base.size < 2:
             note = "fewer than 2 baseline values"
@@ -335,6 +362,17 @@ def probe_history(
             latest_broken=tuple(latest_hits),
             note=note,
         )
+    check = check_new_values(predict_base, predict_new, alpha=NEW_CALIBRATION_ALPHA)
+    outside = [
+        {
+            "quantity": v.quantity,
+            "value": v.value,
+            "mean": v.mean,
+            "half_width": v.half_width,
+            "n_baseline": v.n_baseline,
+        }
+        for v in check.outside
+    ]
     found: list[str] = []
     if n_base < 20:
         found.append(
@@ -368,6 +406,9 @@ def probe_history(
             "measured_at": _iso(last.measured_at or last.recorded_at),
             "values": {name: last._mapping[name] for name in HISTORY_QUANTITIES},
             "broken": broken,
+            "outside_prediction": outside,
+            "prediction_alpha": check.alpha,
+            "prediction_comparisons": check.comparisons,
         },
         warnings=tuple(found),
     )

@@ -413,14 +413,10 @@ def record_outcome(
     return _stored(report, db, found=found)
 
 
-#: Family-wise false-alarm rate of the check of a new calibration against its history.
-NEW_CALIBRATION_ALPHA = 0.01
-
-
 def _judge_latest(db: Store, probe: str) -> list[str]:
     """Warn when the newest calibration of ``probe`` lies outside the prediction interval of
-    the calibrations before it (:func:`honed.spc.prediction.check_new_values`: Student t,
-    Bonferroni over the quantities, family-wise false-alarm rate ``NEW_CALIBRATION_ALPHA``).
+    the calibrations before it (``ProbeHistory.latest["outside_prediction"]``: Student t,
+    Bonferroni over the quantities, family-wise false-alarm rate 0.01).
 
     Not the control chart's run rules: their limits from a few calibrations flag a good new
     calibration far too often (22 % per quantity with 2 before it); ``honed probe history``
@@ -428,7 +424,6 @@ def _judge_latest(db: Store, probe: str) -> list[str]:
     """
     import sqlalchemy as sa
 
-    from honed.spc.prediction import check_new_values
     from honed.store.schema import CALIBRATIONS
 
     with db.connect() as conn:
@@ -437,26 +432,23 @@ def _judge_latest(db: Store, probe: str) -> list[str]:
         ).scalar_one()
     if count < 3:
         return []
-    from honed.store import probe_history
+    from honed.store import HISTORY_QUANTITIES, probe_history
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HonedWarning)  # the history's own notes
         found = probe_history(probe, db)
-    latest = found.latest["ref"]
-    baseline, new, units = {}, {}, {}
-    for name, q in found.quantities.items():
-        if q.refs and q.refs[-1] == latest:
-            baseline[name], new[name], units[name] = q.values[:-1], float(q.values[-1]), q.unit
-    check = check_new_values(baseline, new, alpha=NEW_CALIBRATION_ALPHA)
+    latest, alpha = found.latest["ref"], found.latest["prediction_alpha"]
     out = []
-    for v in check.outside:
-        unit = "" if units[v.quantity] == "1" else f" {units[v.quantity]}"
+    for item in found.latest["outside_prediction"]:
+        unit = HISTORY_QUANTITIES[item["quantity"]]
+        unit = "" if unit == "1" else f" {unit}"
         message = (
             f"the new calibration {latest} of probe {probe!r} is outside the prediction interval "
-            f"of its {v.n_baseline} calibrations before on {v.quantity} ({v.value:.6g}{unit} "
-            f"against {v.mean:.6g} ± {v.half_width:.3g}{unit}; Student t, family-wise "
-            f"false-alarm rate {check.alpha:g} over {check.comparisons} quantities); check the "
-            f"probe and the artifact before using it (honed probe history --probe {probe})"
+            f"of its {item['n_baseline']} calibrations before on {item['quantity']} "
+            f"({item['value']:.6g}{unit} against {item['mean']:.6g} ± "
+            f"{item['half_width']:.3g}{unit}; Student t, family-wise false-alarm rate {alpha:g} "
+            f"over {found.latest['prediction_comparisons']} quantities); check the probe and the artifact before using it "
+            f"(honed probe history --probe {probe})"
         )
         warnings.warn(message, HonedWarning, stacklevel=3)
         out.append(message)
