@@ -67,8 +67,10 @@ def test_record_list_chart_and_export_through_the_cli(
         cals.append(json.loads(out))
     # the new calibration (t moved by 50 µm along a) lies outside the prediction interval of
     # the three before it (about ±33 s with 3 earlier values and 8 quantities): a warning at once
-    assert "warning: the new calibration calibration:4 of probe 'PLT-9' is outside the " \
+    assert (
+        "warning: the new calibration calibration:4 of probe 'PLT-9' is outside the "
         "prediction interval of its 3 calibrations before on t_" in err
+    )
     a = np.array(cals[-1]["a"])
     shift = np.array(cals[-1]["t"]) - np.mean([c["t"] for c in cals[:-1]], axis=0)
     assert shift == pytest.approx(-OFFSET_MM * a, abs=0.002)  # the known answer of the offset
