@@ -43,10 +43,10 @@ check: lint
 	$(BIN)/pytest -n $(JOBS) -m "$(FAST)"
 
 # Everything CI runs (.ci/run calls it): the slow statistical, subprocess, Dask and PostgreSQL
-# tests too.  HONED_PROVISIONED=1: PostgreSQL and Chromium are installed above, so a test that
-# needs them fails rather than skips when they do not work.
+# tests too.  PostgreSQL and Chromium are installed first; their tests fail, never skip, when
+# either does not work.
 test: lint postgres chromium
-	HONED_PROVISIONED=1 $(BIN)/pytest -n $(JOBS) --dist loadgroup
+	$(BIN)/pytest -n $(JOBS) --dist loadgroup
 
 # PostgreSQL server binaries for the store tests (tests/store/conftest.py starts a throwaway
 # cluster): installs Debian's postgresql package when initdb is missing (needs root and apt).

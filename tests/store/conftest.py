@@ -78,10 +78,9 @@ def start_cluster(*, fsync: bool = False) -> tuple[PgCluster, list[str]]:
     """initdb + pg_ctl start in a temporary folder; returns the cluster and its stop command."""
     pg_bin = find_pg_bin()
     if pg_bin is None:
-        message = "PostgreSQL is not installed (initdb not found); `make postgres` installs it"
-        if os.environ.get("CI") or os.environ.get("HONED_PROVISIONED"):
-            pytest.fail(message)
-        pytest.skip(message)
+        # a PostgreSQL test that skips checks nothing: make check leaves the marker out, make
+        # test installs PostgreSQL first
+        pytest.fail("PostgreSQL is not installed (initdb not found); `make postgres` installs it")
     if os.geteuid() == 0:
         try:
             server_user = pwd.getpwnam("postgres")

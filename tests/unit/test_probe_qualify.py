@@ -145,14 +145,16 @@ def test_read_limits_file_errors(tmp_path):
 
 # ------------------------------------------------------------------------- sheet in a browser
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+#: Debian's Chromium (make test installs it; these tests are marked ``browser``, which make
+#: check leaves out).
+CHROMIUM = (
+    shutil.which("chromium")
+    or shutil.which("chromium-browser")
+    or "chromium (missing: run make chromium)"
+)
 
 
 @pytest.mark.browser
-@pytest.mark.skipif(
-    CHROMIUM is None and not os.environ.get("HONED_PROVISIONED"),  # make test installs it
-    reason="headless Chromium is not installed",
-)
 def test_sheet_prints_on_one_a4_page(exp, budget, tmp_path):
     rec = qualify_calibration(exp.calibration, budget=budget, meta=META, created=WHEN,
                               limits=Limits(**{k: 1e9 for k in LIMIT_KEYS}))  # fmt: skip

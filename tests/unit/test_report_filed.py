@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -103,7 +102,13 @@ def test_cli_reports_carry_inputs_meta_and_verdict(
     assert code == 1 and "--meta '=oops' is not KEY=VALUE" in err
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+#: Debian's Chromium (make test installs it; these tests are marked ``browser``, which make
+#: check leaves out).
+CHROMIUM = (
+    shutil.which("chromium")
+    or shutil.which("chromium-browser")
+    or "chromium (missing: run make chromium)"
+)
 FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -135,10 +140,6 @@ def _overflows(html: str, tmp_path: Path, width: int) -> bool:
 
 @pytest.mark.browser
 @pytest.mark.slow
-@pytest.mark.skipif(
-    CHROMIUM is None and not os.environ.get("HONED_PROVISIONED"),  # make test installs it
-    reason="needs headless Chromium (Debian package chromium)",
-)
 def test_no_sideways_scrolling_from_360_px(tmp_path: Path) -> None:
     wide = Table([f"column {i}" for i in range(30)], [[1.23456789] * 30] * 3, caption="wide")
     equation = "DIMI = " + " + ".join(f"{i}.2345*v*f" for i in range(80))

@@ -93,10 +93,9 @@ def live(store_url: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[s
 def chromium() -> Iterator[Any]:
     """Debian's Chromium driven by Playwright (never a downloaded browser)."""
     if not os.access(CHROMIUM, os.X_OK):
-        message = f"{CHROMIUM} is missing; run `make chromium` (make test does)"
-        if os.environ.get("CI") or os.environ.get("HONED_PROVISIONED"):
-            pytest.fail(message)
-        pytest.skip(message)
+        # a browser test that skips checks nothing: make check leaves the marker out, make
+        # test installs Chromium first
+        pytest.fail(f"{CHROMIUM} is missing; run `make chromium` (make test does)")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
