@@ -44,6 +44,13 @@ def test_every_tour_command_runs_as_written(
     assert (tmp_path / "ex" / "edge" / "profiles" / "areal_edge.x3p").is_file()
     report = (tmp_path / "cal.html").read_text(encoding="utf-8")
     assert "SHA-256" in report and "PLT-B" in report and "Verdict: pass" in report
+    # the filed calibration: a QIF 3 document valid against the vendored schema, and the sheet
+    from honed.io.qif import read_qif, validate_qif
+
+    schema = Path(__file__).parents[1] / "data" / "qif3"
+    assert validate_qif(read_qif(tmp_path / "cal.qif"), schema_dir=schema) == []
+    sheet = (tmp_path / "qualification.html").read_text(encoding="utf-8")
+    assert "PLT-B" in sheet and "pass" in sheet
 
 
 def test_every_help_line_is_a_whole_sentence() -> None:

@@ -5,7 +5,8 @@ Every file is made from a model with known parameters (stated in ``DIR/README.tx
 
 - ``probe/``: the paper's simulated experiment (Smith & Zheng Sec. 9, PLT_B noise of Table 1,
   seed 0) -- touch points, the localized artifact, PLT readings before and after the move, the
-  touch-probe reference planes, and the truth (``truth.json``);
+  touch-probe reference planes, the truth (``truth.json``) and acceptance limits
+  (``LIMITS.toml``);
 - ``doe/``: the 20 runs of Subhas et al. Table 3 (``runs.csv``) and the tolerance-group II
   optimization spec with the paper's equations (``spec.toml``);
 - ``edge/profiles/``: three synthetic hone profiles (CSV in µm; X3P profile) and an areal X3P
@@ -23,7 +24,16 @@ from typing import Any, ClassVar
 
 from honed.workflows._base import Outcome
 
-__all__ = ["EXAMPLES", "ExampleSet", "examples", "write_areal_scan"]
+__all__ = ["EXAMPLES", "EXAMPLE_LIMITS", "ExampleSet", "examples", "write_areal_scan"]
+
+#: Acceptance limits of a PLT probe calibration (``probe/LIMITS.toml``, :mod:`honed.io.limits`):
+#: what a lab might accept of the PLT_B probe of the paper (its noise gives ~1.8 µm rms).
+EXAMPLE_LIMITS = """\
+# Acceptance limits of a PLT probe calibration (honed.io.limits)
+max_residual_rms_um = 5.0
+max_expanded_t_um = 50.0
+max_condition_number = 200.0
+"""
 
 #: The known parameters behind the example files (what a command should find, within noise).
 EXAMPLES: dict[str, Any] = {
@@ -242,7 +252,8 @@ probe/    Smith & Zheng Sec. 9 simulated (PLT_B noise of Table 1, seed 0): touch
           (touch_calibration.csv, touch_moved.csv; tip radius 0.5 mm, offset 0,0,-120 mm),
           the localized artifact (artifact.csv), PLT readings (measurements.csv, and
           measurements_moved.csv after the move), the touch-probe planes after the move
-          (reference_moved.csv) and the true t and a (truth.json).
+          (reference_moved.csv), the true t and a (truth.json) and acceptance limits
+          (LIMITS.toml: residual rms <= 5 µm, U(t) <= 50 µm, condition number <= 200).
 doe/      Subhas et al. (2000) Table 3, 20 runs of the 2^(5-1) design with four centre
           points (runs.csv); the tolerance-group II optimization spec (spec.toml).
 edge/profiles/
@@ -277,12 +288,13 @@ def examples(out: str | os.PathLike[str] = "examples") -> ExampleSet:
     InputError
         ``out`` is a file, or a file is in the way of one of its folders.
     """
-    from honed.workflows._base import make_folder
+    from honed.workflows._base import make_folder, write_text
     from honed.workflows.probe import simulate
 
     folder = make_folder(out, purpose="the example files")
     p = EXAMPLES["probe"]
     files = [Path(f) for f in simulate(out=folder / "probe", probe=p["probe"], rng=p["seed"]).files]
+    files.append(write_text(folder / "probe" / "LIMITS.toml", EXAMPLE_LIMITS))
     files += _write_doe(folder / "doe")
     files += _write_profiles(folder / "edge" / "profiles")
     files.append(_write_radii(folder / "edge" / "radii.csv"))

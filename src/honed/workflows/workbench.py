@@ -689,14 +689,6 @@ class ExampleFiles(Outcome):
         return f"{self.name}: " + ", ".join(self.files)
 
 
-_EXAMPLE_LIMITS = """\
-# Acceptance limits of a PLT probe calibration (honed.io.limits)
-max_residual_rms_um = 5.0
-max_expanded_t_um = 50.0
-max_condition_number = 200.0
-"""
-
-
 def _example_sphere(folder: Path, exp: Any, *, rng: np.random.Generator | int | None) -> list[str]:
     """The same simulated probe on a 25 mm reference sphere (``sphere.csv``, certified radius
     and a touch-probed centre) with 17 contact directions up to 40° at three stand-offs, and
@@ -755,10 +747,11 @@ def example_files(
             units=dict(PAPER_UNITS),
         )
     if name == "probe-simulated":
+        from honed.workflows.examples import EXAMPLE_LIMITS
         from honed.workflows.probe import simulate
 
         sim = simulate(out=folder, probe="plt-b", rng=rng)
-        write_text(folder / "LIMITS.toml", _EXAMPLE_LIMITS)
+        write_text(folder / "LIMITS.toml", EXAMPLE_LIMITS)
         sphere_files = _example_sphere(folder, sim.experiment, rng=rng)
         files = sorted({Path(f).name for f in sim.files} | {"LIMITS.toml", *sphere_files})
         return ExampleFiles(name=name, files=files)
