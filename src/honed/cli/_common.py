@@ -109,6 +109,10 @@ def _defer_typer_coercion() -> None:
         from typer import core as typer_core
     except ImportError:  # pragma: no cover - typer always has typer.core
         return
+    import typer as _typer
+
+    if not str(getattr(_typer, "__version__", "")).startswith("0.2"):  # typer 0.2x's internals
+        return  # pragma: no cover
     build = getattr(typer_core, "build_runtime_param", None)
     if build is None or getattr(build, "_honed_deferred", False):
         return
