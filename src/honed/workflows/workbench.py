@@ -449,18 +449,31 @@ class ProbeQualification(Outcome):
     ``files`` (the QIF document and the qualification sheet written, by name).
     """
 
-    calibration: Any
-    budget: Any
-    record: Any
+    #: The ``honed probe calibrate`` result with its budget and qualification record: what the
+    #: store keeps (:func:`honed.workflows.store.record_outcome`, the command line's record).
+    run: Any
     residuals: list[dict[str, Any]]
     files: dict[str, str]
     #: ±limit of the outlier test on the studentized residuals [1] (None: no test possible).
     outlier_limit: float | None = None
-    #: The ``honed probe calibrate`` result with this budget and record: what the store keeps
-    #: (:func:`honed.workflows.store.record_outcome`, the same record as the command line's).
-    run: Any = None
 
     _exclude_from_dict: ClassVar[tuple[str, ...]] = ("run",)
+
+    @property
+    def calibration(self) -> Any:
+        """The calibration (``run.calibration``)."""
+        return self.run.calibration
+
+    @property
+    def budget(self) -> Any:
+        """The GUM budget, or None outside a least-squares linear polyhedron calibration."""
+        return self.run.budget
+
+    @property
+    def record(self) -> Any:
+        """The qualification record (``run.qualification``)."""
+        return self.run.qualification
+
     _units: ClassVar[dict[str, str]] = {"residuals": "gamma mm, residual um"}
     report_title: ClassVar[str] = "honed probe qualification"
 
@@ -604,12 +617,9 @@ def qualify_probe(
         for f in np.unique(groups)
     ]
     return ProbeQualification(
-        calibration=cal,
-        budget=budget,
-        record=record,
+        run=replace(run, qualification=record, budget=budget),
         residuals=residuals,
         outlier_limit=_finite(data.critical),
-        run=replace(run, qualification=record, budget=budget),
         files={
             "qif": "qualification.qif",
             "sheet": "qualification-sheet.html",
