@@ -202,7 +202,9 @@ def test_probe_history_judges_the_latest_calibration(store_url: str) -> None:
     _calibrations(store_url, [*scales, 1.0030])  # the latest jumps by 15 sigma
     with pytest.warns(HonedWarning) as caught:
         res = history("PLT-7", store=store_url)
-    messages = [str(w.message) for w in caught]
+    # the history's own warnings (a garbage-collected connection of another test may add a
+    # ResourceWarning to what pytest.warns records)
+    messages = [str(w.message) for w in caught if issubclass(w.category, HonedWarning)]
     assert any(re.search(r"breaks western-electric-1 on scale \(individuals", m) for m in messages)
     assert len(messages) == len(res.warnings)
     assert res.n_calibrations == 31 and res.n_baseline == 30

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from honed.errors import HonedWarning, InputError
+from honed.errors import DegenerateError, HonedWarning, InputError
 from honed.workflows._base import Outcome, Progress
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -422,21 +422,14 @@ def _judge_latest(db: Store, probe: str) -> list[str]:
     calibration far too often (22 % per quantity with 2 before it); ``honed probe history``
     charts them for a person to read.
     """
-    import sqlalchemy as sa
-
-    from honed.store.schema import CALIBRATIONS
-
-    with db.connect() as conn:
-        count = conn.execute(
-            sa.select(sa.func.count()).where(CALIBRATIONS.c.probe == probe)
-        ).scalar_one()
-    if count < 3:
-        return []
     from honed.store import HISTORY_QUANTITIES, probe_history
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", HonedWarning)  # the history's own notes
-        found = probe_history(probe, db)
+        try:
+            found = probe_history(probe, db)
+        except DegenerateError:  # fewer calibrations than a history needs: nothing to judge
+            return []
     latest, alpha = found.latest["ref"], found.latest["prediction_alpha"]
     out = []
     for item in found.latest["outside_prediction"]:
